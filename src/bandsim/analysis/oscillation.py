@@ -1,0 +1,309 @@
+"""Detection of band oscillations from the 2-D Fourier transform of c_s(z, t).
+
+The paper (Taberlet, Losert & Richard 2004) detects oscillating bands as a peak in the 2-D
+Fourier transform of the space-time plot c_s(z, t). Here:
+
+1. Record: the samples after an initial transient (``transient_fraction`` of the revolutions,
+   default 0.2), on a uniform grid in revolutions (linear interpolation if the sampling is not
+   uniform).
+2. Fluctuation field: cs(t, z) minus a straight line in time fitted per slice (this removes the
+   still band pattern and slow drift), times a Hann window in time.
+3. 2-D spectrum P(f, k) = |FFT_t,z|^2 (f in cycles per revolution, k in cycles per metre), and
+   its k-integrated temporal spectrum S(f) = sum_k P(f, k) / n_z (Parseval: the sum over slices
+   of the per-slice periodograms), so that a band oscillation at any wavenumber (a moving
+   L-band, a breathing S-band, neighbours in antiphase) adds up in one frequency bin.
+4. Tested frequencies: periods strictly longer than 2 samples and at most half of the record
+   (bins j with 2 <= j < n_t / 2).
+5. Noise floor B(f): a robust (L1, i.e. median) fit of log S against a quadratic in log f over
+   the tested bins: it estimates the median of the spectrum and follows a smooth red background
+   (drift, wandering bands) while ignoring narrow peaks.
+6. Strength = max_f S(f) / B(f) (dimensionless). The run oscillates when the strength reaches
+   K = log2(n_tests / alpha). Rationale: S(f) is a positive sum of independent exponential
+   variables (at least two degrees of freedom); in the worst case (a single effective degree of
+   freedom pair, chi^2_2) P(S / median > K) = 2^-K per bin, so K bounds the family-wise false
+   alarm probability over the n_tests bins by about alpha (default 0.01). With many slices of
+   independent counting noise S is far more concentrated and the false-alarm rate is ~0.
+7. Period: 1 / f at the peak, refined by Gaussian (log-parabolic) interpolation over the three
+   bins around it; if a significant bin sits at 1/2 or 1/3 of the peak frequency, the lowest one
+   (the fundamental) gives the period.
+
+``false_positive_rate`` measures the fraction of still-band + Poisson-noise fields flagged;
+the measured figures are in docs/analysis.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy import signal
+from scipy.interpolate import interp1d
+
+__all__ = [
+    "OscillationResult",
+    "uniform_record",
+    "fluctuation_field",
+    "spectrum_2d",
+    "tested_bins",
+    "noise_floor",
+    "significance_threshold",
+    "detect_oscillation",
+    "oscillation_from_dataset",
+    "stationary_band_field",
+    "false_positive_rate",
+]
+
+MIN_TESTED_BINS = 8
+
+
+@dataclass(frozen=True)
+class OscillationResult:
+    """Outcome of ``detect_oscillation``.
+
+    oscillating: strength >= threshold. period_rotations: period (rev) of the strongest peak
+    (its fundamental), None when not oscillating. strength: peak-to-floor ratio S/B
+    (dimensionless), None when the record is too short to test. threshold: K (dimensionless).
+    frequency_per_rotation (cycles/rev) and wavenumber_per_m (|k| of the strongest 2-D cell at
+    that frequency, cycles/m) of the peak. n_samples: samples in the tested record.
+    n_tests: number of tested frequency bins.
+    """
+
+    oscillating: bool
+    period_rotations: float | None
+    strength: float | None
+    threshold: float | None
+    frequency_per_rotation: float | None
+    wavenumber_per_m: float | None
+    n_samples: int
+    n_tests: int
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def uniform_record(cs, rotation, transient_fraction: float = 0.2):
+    """Samples after the transient on a uniform grid in revolutions.
+
+    ``cs`` (n_t, n_z) small beads per slice, ``rotation`` (n_t,) in rev. Keeps samples with
+    rotation >= r_start + transient_fraction * (r_end - r_start). Returns (field (m, n_z) float,
+    step in rev). Non-uniform sampling (relative spread of the steps > 1e-3) is linearly
+    interpolated onto the median step.
+    """
+    cs = np.asarray(cs, dtype=float)
+    rotation = np.asarray(rotation, dtype=float)
+    if cs.ndim != 2 or cs.shape[0] != rotation.size:
+        raise ValueError("cs must be (time, z) with one row per rotation sample")
+    if not 0 <= transient_fraction < 1:
+        raise ValueError("transient_fraction must be in [0, 1)")
+    order = np.argsort(rotation, kind="stable")
+    cs, rotation = cs[order], rotation[order]
+    if rotation.size < 2:
+        return cs, float("nan")
+    r0, r1 = rotation[0], rotation[-1]
+    keep = rotation >= r0 + transient_fraction * (r1 - r0)
+    x, r = cs[keep], rotation[keep]
+    if r.size < 2:
+        return x, float("nan")
+    steps = np.diff(r)
+    step = float(np.median(steps))
+    if step <= 0:
+        raise ValueError("rotation must increase")
+    if np.max(np.abs(steps - step)) > 1e-3 * step:
+        grid = r[0] + step * np.arange(int(np.floor((r[-1] - r[0]) / step + 1e-9)) + 1)
+        x = interp1d(r, x, axis=0)(grid)
+    return x, step
+
+
+def fluctuation_field(x) -> np.ndarray:
+    """Per-slice linear detrend in time, times a periodic Hann window (same units as ``x``)."""
+    x = np.asarray(x, dtype=float)
+    y = signal.detrend(x, axis=0, type="linear")
+    return y * signal.windows.hann(x.shape[0], sym=False)[:, None]
+
+
+def spectrum_2d(y, step_rotations: float, slice_width_m: float = 1.0):
+    """2-D power spectrum of a (time, z) field.
+
+    Returns (P, f, k): P (n_f, n_z) = |FFT over z of the rFFT over time|^2 (counts^2, arbitrary
+    normalisation), f (n_f,) in cycles per revolution, k (n_z,) in cycles per metre.
+    """
+    y = np.asarray(y, dtype=float)
+    spec = np.fft.fft(np.fft.rfft(y, axis=0), axis=1)
+    power = spec.real**2 + spec.imag**2
+    f = np.fft.rfftfreq(y.shape[0], d=step_rotations)
+    k = np.fft.fftfreq(y.shape[1], d=slice_width_m)
+    return power, f, k
+
+
+def tested_bins(n_samples: int) -> np.ndarray:
+    """Indices j of the rFFT bins tested: period n/j longer than 2 samples and <= n/2 samples."""
+    j = np.arange(n_samples // 2 + 1)
+    return j[(j >= 2) & (2 * j < n_samples)]
+
+
+def _l1_polyfit(x, y, deg: int, n_iter: int = 60) -> np.ndarray:
+    """Least-absolute-deviation polynomial fit (median regression) by iteratively reweighted LS."""
+    a = np.vander(x, deg + 1)
+    beta = np.linalg.lstsq(a, y, rcond=None)[0]
+    for _ in range(n_iter):
+        r = y - a @ beta
+        sw = 1.0 / np.sqrt(np.maximum(np.abs(r), 1e-6))
+        new = np.linalg.lstsq(a * sw[:, None], y * sw, rcond=None)[0]
+        if np.allclose(new, beta, rtol=0, atol=1e-10):
+            beta = new
+            break
+        beta = new
+    return beta
+
+
+def noise_floor(f, s) -> np.ndarray:
+    """Median background of a spectrum: exp of an L1 fit of log s vs a polynomial in log f.
+
+    Degree 2 with >= 20 bins, 1 with >= 10, else 0 (the plain median). ``f`` > 0 (cycles/rev),
+    ``s`` > 0; returns the floor at each f (units of s).
+    """
+    f = np.asarray(f, dtype=float)
+    s = np.asarray(s, dtype=float)
+    u = np.log(f)
+    u = (u - u.mean()) / (u.std() if u.std() > 0 else 1.0)
+    deg = 2 if f.size >= 20 else 1 if f.size >= 10 else 0
+    beta = _l1_polyfit(u, np.log(s), deg)
+    return np.exp(np.vander(u, deg + 1) @ beta)
+
+
+def significance_threshold(n_tests: int, alpha: float = 0.01) -> float:
+    """K = log2(n_tests / alpha): peak-to-median ratio with family-wise false-alarm <= ~alpha (chi^2_2 worst case)."""
+    return float(np.log2(max(int(n_tests), 1) / float(alpha)))
+
+
+def _refine(log_s, j: int, lo: int, hi: int) -> float:
+    """Sub-bin offset of a peak by a parabola through log power at j-1, j, j+1."""
+    if j - 1 < lo or j + 1 > hi:
+        return 0.0
+    a, b, c = log_s[j - 1], log_s[j], log_s[j + 1]
+    den = a - 2.0 * b + c
+    if not np.isfinite(den) or den >= 0:
+        return 0.0
+    return float(np.clip(0.5 * (a - c) / den, -0.5, 0.5))
+
+
+def detect_oscillation(
+    cs,
+    rotation,
+    z=None,
+    transient_fraction: float = 0.2,
+    alpha: float = 0.01,
+) -> OscillationResult:
+    """Detect oscillating bands in a space-time field (module docstring gives the method).
+
+    Parameters
+    ----------
+    cs : (n_t, n_z) small beads per slice.
+    rotation : (n_t,) revolutions (rev).
+    z : (n_z,) slice centres (m), only for the reported wavenumber (default 1 m spacing).
+    transient_fraction : fraction of the revolutions skipped at the start (0.2).
+    alpha : family-wise false-alarm level setting the threshold K = log2(n_tests / alpha).
+    """
+    x, step = uniform_record(cs, rotation, transient_fraction)
+    n_t, n_z = x.shape
+    bins = tested_bins(n_t)
+    none = OscillationResult(False, None, None, None, None, None, int(n_t), int(bins.size))
+    if bins.size < MIN_TESTED_BINS or not np.isfinite(step):
+        return none
+    threshold = significance_threshold(bins.size, alpha)
+    y = fluctuation_field(x)
+    scale = np.abs(x).mean() + 1.0
+    if np.sqrt(np.mean(y**2)) <= 1e-9 * scale:  # no fluctuation at all: nothing to detect
+        return OscillationResult(False, None, 0.0, threshold, None, None, int(n_t), int(bins.size))
+    dz = float(np.median(np.diff(z))) if z is not None and len(z) > 1 else 1.0
+    power, f, k = spectrum_2d(y, step, dz)
+    s = power.sum(axis=1) / n_z
+    s_t = np.maximum(s[bins], 1e-300 + 1e-30 * s[bins].max())
+    floor = noise_floor(f[bins], s_t)
+    ratio = s_t / floor
+    i = int(np.argmax(ratio))
+    strength = float(ratio[i])
+    if strength < threshold:
+        return OscillationResult(False, None, strength, threshold, None, None, int(n_t), int(bins.size))
+    # fundamental: a significant bin near 1/2 or 1/3 of the peak frequency takes over
+    j = int(bins[i])
+    for m in (3, 2):
+        near = np.flatnonzero(np.abs(bins - j / m) <= 1.0)
+        if near.size and ratio[near].max() >= threshold:
+            j = int(bins[near[np.argmax(ratio[near])]])
+            break
+    log_s = np.full(s.shape, -np.inf)
+    log_s[bins] = np.log(s_t)
+    offset = _refine(log_s, j, int(bins[0]), int(bins[-1]))
+    freq = (j + offset) / (n_t * step)  # cycles per revolution
+    kk = float(abs(k[int(np.argmax(power[j]))]))
+    return OscillationResult(True, float(1.0 / freq), strength, threshold, float(freq), kk, int(n_t), int(bins.size))
+
+
+def oscillation_from_dataset(ds, transient_fraction: float = 0.2, alpha: float = 0.01) -> OscillationResult:
+    """``detect_oscillation`` on the cs(time, z) of a run Dataset (docs/schema.md)."""
+    return detect_oscillation(
+        ds["cs"].transpose("time", "z").values,
+        ds["rotation"].values,
+        ds["z"].values,
+        transient_fraction=transient_fraction,
+        alpha=alpha,
+    )
+
+
+def stationary_band_field(
+    rng,
+    n_samples: int = 400,
+    n_slices: int = 40,
+    n_small: int = 10_000,
+    step_rotations: float = 0.5,
+    core_fraction: float = 0.0,
+):
+    """Still bands plus Poisson counting noise: the null model of ``false_positive_rate``.
+
+    Random band pattern (2 to 5 S-bands, S or L at either wall, edges at random positions inside
+    slices), expected small beads per slice proportional to the covered S fraction (pure bands,
+    plus ``core_fraction`` of the S density inside L-bands for a radial core), scaled to
+    ``n_small`` beads; every (time, slice) count is an independent Poisson draw. Returns
+    (cs (n_samples, n_slices) int, rotation (n_samples,) rev).
+    """
+    rng = np.random.default_rng(rng)
+    n_s = int(rng.integers(2, 6))
+    n_edges = 2 * n_s + 2  # S...S with optional L at the walls
+    cuts = np.sort(rng.uniform(0.05, 0.95, size=n_edges - 2))
+    bounds = np.concatenate([[0.0], cuts, [1.0]])
+    s_first = bool(rng.integers(0, 2))
+    edges = np.linspace(0.0, 1.0, n_slices + 1)
+    s_cover = np.zeros(n_slices)
+    for b in range(bounds.size - 1):
+        if (b % 2 == 0) == s_first:
+            lo, hi = bounds[b], bounds[b + 1]
+            s_cover += np.clip(np.minimum(edges[1:], hi) - np.maximum(edges[:-1], lo), 0, None)
+    s_cover /= np.diff(edges)
+    density = s_cover + core_fraction * (1.0 - s_cover)
+    expected = n_small * density / density.sum()
+    cs = rng.poisson(np.broadcast_to(expected, (n_samples, n_slices)))
+    return cs, step_rotations * np.arange(n_samples)
+
+
+def false_positive_rate(
+    n_trials: int = 100,
+    seed: int = 0,
+    field_factory=None,
+    field_kwargs: dict | None = None,
+    **detect_kwargs,
+) -> float:
+    """Fraction (0..1) of null fields flagged as oscillating by ``detect_oscillation``.
+
+    ``field_factory(rng, **field_kwargs) -> (cs, rotation)`` draws one null field (default:
+    ``stationary_band_field``, still bands plus Poisson noise); trials use independent streams
+    spawned from ``seed``. Extra keyword arguments go to ``detect_oscillation``.
+    """
+    factory = stationary_band_field if field_factory is None else field_factory
+    kwargs = field_kwargs or {}
+    streams = np.random.SeedSequence(seed).spawn(int(n_trials))
+    flagged = 0
+    for ss in streams:
+        cs, rotation = factory(np.random.default_rng(ss), **kwargs)
+        flagged += bool(detect_oscillation(cs, rotation, **detect_kwargs).oscillating)
+    return flagged / int(n_trials)

@@ -1,0 +1,107 @@
+"""Neighbour list: cell sort plus a half Verlet list with a skin, apart from any force law.
+
+Grains are reordered by cell (z slowest) at every rebuild, so that neighbours sit close in memory
+and a contiguous block of indices is a slab of the drum (what the force passes' thread blocks use).
+The list holds, for each grain i, the grains j > i closer than R_i + R_j + skin. It stays valid
+until some grain has moved more than skin/2 since the build.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True)
+def cell_index(pos, lo, cell_size, ncell):
+    """Linear cell index per grain, z slowest then y then x (ncell = (nx, ny, nz))."""
+    n = pos.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    for i in range(n):
+        ix = min(max(int((pos[i, 0] - lo[0]) / cell_size), 0), nx - 1)
+        iy = min(max(int((pos[i, 1] - lo[1]) / cell_size), 0), ny - 1)
+        iz = min(max(int((pos[i, 2] - lo[2]) / cell_size), 0), nz - 1)
+        out[i] = (iz * ny + iy) * nx + ix
+    return out
+
+
+@njit(cache=True)
+def sort_order(cells):
+    """Stable permutation that sorts grains by cell."""
+    return np.argsort(cells, kind="mergesort")
+
+
+@njit(cache=True)
+def cell_starts(sorted_cells, n_cells):
+    """start[c] .. start[c+1] are the (sorted) grains of cell c."""
+    start = np.zeros(n_cells + 1, dtype=np.int64)
+    for c in sorted_cells:
+        start[c + 1] += 1
+    for c in range(n_cells):
+        start[c + 1] += start[c]
+    return start
+
+
+@njit(parallel=True, cache=True)
+def build_half_list(pos, radius, sorted_cells, start, ncell, skin, nbr, n_nbr):
+    """Fill nbr[i, :n_nbr[i]] with j > i within R_i + R_j + skin. Returns the largest count
+    needed; if it exceeds nbr.shape[1] the list is incomplete and must be rebuilt wider."""
+    n = pos.shape[0]
+    cap = nbr.shape[1]
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    need = np.zeros(n, dtype=np.int64)
+    for i in prange(n):
+        c = sorted_cells[i]
+        ix = c % nx
+        iy = (c // nx) % ny
+        iz = c // (nx * ny)
+        cnt = 0
+        xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
+        for dz in range(-1, 2):
+            jz = iz + dz
+            if jz < 0 or jz >= nz:
+                continue
+            for dy in range(-1, 2):
+                jy = iy + dy
+                if jy < 0 or jy >= ny:
+                    continue
+                for dx in range(-1, 2):
+                    jx = ix + dx
+                    if jx < 0 or jx >= nx:
+                        continue
+                    cc = (jz * ny + jy) * nx + jx
+                    if cc < c:
+                        continue  # only cells at or after ours: their grains have larger indices
+                    j0 = start[cc]
+                    if cc == c:
+                        j0 = i + 1
+                    for j in range(j0, start[cc + 1]):
+                        ddx = xi - pos[j, 0]
+                        ddy = yi - pos[j, 1]
+                        ddz = zi - pos[j, 2]
+                        cut = ri + radius[j] + skin
+                        if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
+                            if cnt < cap:
+                                nbr[i, cnt] = j
+                            cnt += 1
+        n_nbr[i] = min(cnt, cap)
+        need[i] = cnt
+    return need.max() if n > 0 else 0
+
+
+@njit(parallel=True, cache=True)
+def max_displacement_sq(pos, pos_at_build):
+    n = pos.shape[0]
+    out = np.zeros(n)
+    for i in prange(n):
+        dx = pos[i, 0] - pos_at_build[i, 0]
+        dy = pos[i, 1] - pos_at_build[i, 1]
+        dz = pos[i, 2] - pos_at_build[i, 2]
+        out[i] = dx * dx + dy * dy + dz * dz
+    m = 0.0
+    for i in range(n):
+        v = out[i]
+        if not (v <= m):  # also catches NaN
+            m = v if v == v else math.inf
+    return m

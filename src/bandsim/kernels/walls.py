@@ -1,0 +1,39 @@
+"""The drum: a cylinder of radius R_d about the z axis and flat end caps at z = 0 and z = l.
+
+Walls are particles of infinite mass and radius. Each function returns the overlap (m, > 0 in
+contact), the unit normal pointing from the wall into the grain, and the wall's velocity at the
+contact point for a drum spinning at omega (rad/s) about +z.
+A grain in the corner touches the cylinder and one cap: two independent contacts.
+"""
+
+import math
+
+from numba import njit
+
+
+@njit(inline="always", cache=True)
+def cylinder_contact(x, y, radius, drum_radius, omega):
+    rho = math.sqrt(x * x + y * y)
+    delta = rho + radius - drum_radius
+    if delta <= 0.0 or rho == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    nx = -x / rho
+    ny = -y / rho
+    # contact point on the wall: (x, y) * R_d / rho; wall velocity omega z x p
+    px = x * drum_radius / rho
+    py = y * drum_radius / rho
+    return delta, nx, ny, 0.0, -omega * py, omega * px
+
+
+@njit(inline="always", cache=True)
+def cap_contact(x, y, z, radius, drum_length, omega):
+    """Contact with the nearer end cap; returns (delta, nz, wvx, wvy) with the normal along +-z."""
+    if z < 0.5 * drum_length:
+        delta = radius - z
+        nz = 1.0
+    else:
+        delta = z + radius - drum_length
+        nz = -1.0
+    if delta <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    return delta, nz, -omega * y, omega * x
