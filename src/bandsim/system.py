@@ -13,6 +13,7 @@ import numba
 import numpy as np
 
 from .kernels import integrate as _int
+from .kernels.forces import NGHOST
 from .params import RunConfig
 
 WALL = 2  # species index of the wall in the friction matrix
@@ -65,6 +66,10 @@ class System:
         self.time = 0.0
         self.steps = 0
         self.worst_overlap = 0.0
+        # per-grain state carried between steps (reordered with the grains)
+        self.force_n = np.zeros((n, 3))  # normal + gravity force of the last step (N)
+        self.force_t = np.zeros((n, 3))
+        self.vstar = self.vel.copy()  # friction predictor, see kernels/forces.py
         self._setup_grid()
         self._alloc(capacity=32)
 
@@ -94,15 +99,10 @@ class System:
         nb = self.threads
         self.nbr = np.zeros((n, capacity), dtype=np.int64)
         self.n_nbr = np.zeros(n, dtype=np.int64)
-        self.fn_pair = np.zeros((n, capacity))
-        self.fn_wall = np.zeros((n, 2))
         self.pos_at_build = self.pos.copy()
         self.block_start = np.linspace(0, n, nb + 1).round().astype(np.int64)
-        self.force = np.zeros((n, 3))
-        self.force2 = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
-        self.vstar = np.zeros((n, 3))
-        self.ghost = np.zeros((nb, n, 6))
+        self.ghost = np.zeros((nb, n, NGHOST))
         self.ghost_hi = np.zeros(nb, dtype=np.int64)
         self.block_max_overlap = np.zeros(nb)
         self.block_worst_grain = np.zeros(nb, dtype=np.int64)
@@ -122,15 +122,14 @@ class System:
         left = int(n_steps)
         while left > 0:
             ov = _int.advance(
-                left, self.pos, self.vel, self.omega, self.radius, self.inv_mass,
+                left, self.pos, self.vel, self.vstar, self.omega, self.radius, self.inv_mass,
                 self.inv_inertia, self.species, self.grain_id, self.pos_at_build, self.nbr,
                 self.n_nbr, self.block_start, self.grid_lo, self.cell_size, self.ncell, self.skin,
                 self.k0_over_r0, self.gamma0_over_r0sq, self.gamma_t, self.mu, self.dt,
                 self.drum_radius, self.drum_length, self.omega_drum, *self.gravity,
-                self.max_overlap, self.force, self.force2, self.torque, self.vstar, self.ghost,
-                self.ghost_hi, self.fn_pair, self.fn_wall, self.block_max_overlap,
-                self.block_worst_grain, self.block_disp, self.block_bad, self.need_rebuild,
-                self.status,
+                self.max_overlap, self.force_n, self.force_t, self.torque, self.ghost,
+                self.ghost_hi, self.block_max_overlap, self.block_worst_grain, self.block_disp,
+                self.block_bad, self.need_rebuild, self.status,
             )
             self.worst_overlap = max(self.worst_overlap, ov)
             done, code, info = int(self.status[0]), int(self.status[1]), int(self.status[2])

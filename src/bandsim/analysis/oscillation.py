@@ -14,15 +14,19 @@ Fourier transform of the space-time plot c_s(z, t). Here:
    L-band, a breathing S-band, neighbours in antiphase) adds up in one frequency bin.
 4. Tested frequencies: periods strictly longer than 2 samples and at most half of the record
    (bins j with 2 <= j < n_t / 2).
-5. Noise floor B(f): a robust (L1, i.e. median) fit of log S against a quadratic in log f over
-   the tested bins: it estimates the median of the spectrum and follows a smooth red background
-   (drift, wandering bands) while ignoring narrow peaks.
+5. Noise floor B(f): a robust (least-absolute-deviation, i.e. median) fit of log S against a
+   polynomial in log f (degree 2 with >= 40 tested bins, 1 with >= 16, else 0) over the tested
+   bins: it estimates the median of the spectrum and follows a smooth red background (drift,
+   wandering bands) while ignoring narrow peaks.
 6. Strength = max_f S(f) / B(f) (dimensionless). The run oscillates when the strength reaches
-   K = log2(n_tests / alpha). Rationale: S(f) is a positive sum of independent exponential
-   variables (at least two degrees of freedom); in the worst case (a single effective degree of
-   freedom pair, chi^2_2) P(S / median > K) = 2^-K per bin, so K bounds the family-wise false
-   alarm probability over the n_tests bins by about alpha (default 0.01). With many slices of
-   independent counting noise S is far more concentrated and the false-alarm rate is ~0.
+   the threshold K of ``significance_threshold``: the ratio with a family-wise false-alarm
+   probability alpha (default 0.01) over all tested bins, in the worst case for the noise, where
+   S(f) has two degrees of freedom (S / median ~ Exp(1) / ln 2, so P(S / median > K) = 2^-K),
+   including the scatter of the fitted floor (asymptotic variance of median regression). K is
+   about log2(n_tests / alpha) plus a margin for the fit: 15 to 40 in practice. S(f) is a
+   positive sum of exponential variables, one pair of degrees of freedom per independent noise
+   mode, so with many slices of independent counting noise it is far more concentrated and the
+   false-alarm rate is ~0.
 7. Period: 1 / f at the peak, refined by Gaussian (log-parabolic) interpolation over the three
    bins around it; if a significant bin sits at 1/2 or 1/3 of the peak frequency, the lowest one
    (the fundamental) gives the period.
@@ -38,6 +42,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy import signal
 from scipy.interpolate import interp1d
+from scipy.optimize import brentq
 
 __all__ = [
     "OscillationResult",
@@ -54,6 +59,7 @@ __all__ = [
 ]
 
 MIN_TESTED_BINS = 8
+N_CANDIDATES = 5  # strongest bins of the full fit re-tested with their main lobe left out
 
 
 @dataclass(frozen=True)
@@ -141,39 +147,85 @@ def tested_bins(n_samples: int) -> np.ndarray:
     return j[(j >= 2) & (2 * j < n_samples)]
 
 
-def _l1_polyfit(x, y, deg: int, n_iter: int = 60) -> np.ndarray:
-    """Least-absolute-deviation polynomial fit (median regression) by iteratively reweighted LS."""
-    a = np.vander(x, deg + 1)
+def _l1_polyfit(a, y, n_iter: int = 100) -> np.ndarray:
+    """Least-absolute-deviation fit (median regression) y ~ a @ beta by iteratively reweighted LS."""
     beta = np.linalg.lstsq(a, y, rcond=None)[0]
     for _ in range(n_iter):
         r = y - a @ beta
         sw = 1.0 / np.sqrt(np.maximum(np.abs(r), 1e-6))
         new = np.linalg.lstsq(a * sw[:, None], y * sw, rcond=None)[0]
-        if np.allclose(new, beta, rtol=0, atol=1e-10):
-            beta = new
-            break
+        done = np.allclose(new, beta, rtol=0, atol=1e-9)
         beta = new
+        if done:
+            break
     return beta
 
 
-def noise_floor(f, s) -> np.ndarray:
-    """Median background of a spectrum: exp of an L1 fit of log s vs a polynomial in log f.
+def _floor_degree(n_bins: int) -> int:
+    """Degree of the log-log background polynomial: 2 with >= 40 bins, 1 with >= 16, else 0."""
+    return 2 if n_bins >= 40 else 1 if n_bins >= 16 else 0
 
-    Degree 2 with >= 20 bins, 1 with >= 10, else 0 (the plain median). ``f`` > 0 (cycles/rev),
-    ``s`` > 0; returns the floor at each f (units of s).
-    """
-    f = np.asarray(f, dtype=float)
-    s = np.asarray(s, dtype=float)
-    u = np.log(f)
+
+def _design(f) -> np.ndarray:
+    """Design matrix of the background fit: powers of standardised log f (degree _floor_degree)."""
+    u = np.log(np.asarray(f, dtype=float))
     u = (u - u.mean()) / (u.std() if u.std() > 0 else 1.0)
-    deg = 2 if f.size >= 20 else 1 if f.size >= 10 else 0
-    beta = _l1_polyfit(u, np.log(s), deg)
-    return np.exp(np.vander(u, deg + 1) @ beta)
+    return np.vander(u, _floor_degree(u.size) + 1)
 
 
-def significance_threshold(n_tests: int, alpha: float = 0.01) -> float:
-    """K = log2(n_tests / alpha): peak-to-median ratio with family-wise false-alarm <= ~alpha (chi^2_2 worst case)."""
-    return float(np.log2(max(int(n_tests), 1) / float(alpha)))
+def noise_floor(f, s, exclude=None):
+    """Median background of a spectrum, and the leverage of each bin's predicted floor.
+
+    exp of a least-absolute-deviation (median) fit of log s against a polynomial in log f
+    (degree ``_floor_degree``: 2 with >= 40 bins, 1 with >= 16, else 0, the plain median).
+    ``f`` > 0 (cycles/rev), ``s`` > 0; ``exclude`` (boolean mask) leaves bins out of the fit
+    (a candidate peak's main lobe). Returns (floor at every f in units of s, leverage
+    h_i = a_i^T (A^T A)^-1 a_i over the fitted bins).
+    """
+    s = np.asarray(s, dtype=float)
+    a = _design(f)
+    use = np.ones(s.size, bool) if exclude is None else ~np.asarray(exclude, bool)
+    beta = _l1_polyfit(a[use], np.log(s[use]))
+    leverage = np.einsum("ij,jk,ik->i", a, np.linalg.pinv(a[use].T @ a[use]), a)
+    return np.exp(a @ beta), leverage
+
+
+# Probabilists' Gauss-Hermite rule for expectations over a standard normal variable.
+_GH_X, _GH_W = np.polynomial.hermite_e.hermegauss(48)
+_GH_W = _GH_W / np.sqrt(2.0 * np.pi)
+# Asymptotic variance factor of a median (LAD) fit of log chi^2_2 / 2 data: 1 / (4 g(m)^2), with
+# g(m) = ln(2) / 2 the density of log E (E ~ Exp(1)) at its median.
+LAD_VARIANCE_FACTOR = 1.0 / (4.0 * (np.log(2.0) / 2.0) ** 2)
+
+
+def significance_threshold(leverage, alpha: float = 0.01, n_tests: int = 1):
+    """Peak-to-floor ratio K that one bin exceeds with probability alpha / n_tests under noise.
+
+    Worst case for the noise: S / median ~ Exp(1) / ln 2 (two degrees of freedom, the least
+    concentrated spectrum), so P(S / median > K) = 2^-K; the fitted log-floor is in error by
+    eps ~ N(0, c h) (c = LAD_VARIANCE_FACTOR, h the bin's leverage: asymptotic theory of median
+    regression), so P(S / floor > K) = E[2^(-K exp(eps))] (Gauss-Hermite quadrature), solved for
+    K with scipy.optimize.brentq. With n_tests bins tested the family-wise false-alarm
+    probability is at most alpha (union bound). Without fit error K = log2(n_tests / alpha).
+    Vectorised over ``leverage``.
+    """
+    lev = np.atleast_1d(np.asarray(leverage, dtype=float))
+    target = float(alpha) / max(int(n_tests), 1)
+    out = np.empty(lev.size)
+    for i, h in enumerate(lev):
+        sigma = np.sqrt(LAD_VARIANCE_FACTOR * max(h, 0.0))
+        out[i] = brentq(lambda k: float(np.sum(_GH_W * np.exp2(-k * np.exp(sigma * _GH_X)))) - target, 1e-3, 1e6)
+    return float(out[0]) if np.ndim(leverage) == 0 else out
+
+
+def _leave_out_ratio(f, s, i: int, half_lobe: int = 2):
+    """Ratio s_i / floor_i and leverage with bins within ``half_lobe`` of i left out of the fit."""
+    idx = np.arange(s.size)
+    exclude = np.abs(idx - i) <= half_lobe
+    if exclude.all() or (~exclude).sum() < 3:
+        exclude = idx == i
+    floor, leverage = noise_floor(f, s, exclude)
+    return float(s[i] / floor[i]), float(leverage[i])
 
 
 def _refine(log_s, j: int, lo: int, hi: int) -> float:
@@ -202,7 +254,7 @@ def detect_oscillation(
     rotation : (n_t,) revolutions (rev).
     z : (n_z,) slice centres (m), only for the reported wavenumber (default 1 m spacing).
     transient_fraction : fraction of the revolutions skipped at the start (0.2).
-    alpha : family-wise false-alarm level setting the threshold K = log2(n_tests / alpha).
+    alpha : family-wise false-alarm probability (worst case) that sets the threshold K.
     """
     x, step = uniform_record(cs, rotation, transient_fraction)
     n_t, n_z = x.shape
@@ -210,28 +262,39 @@ def detect_oscillation(
     none = OscillationResult(False, None, None, None, None, None, int(n_t), int(bins.size))
     if bins.size < MIN_TESTED_BINS or not np.isfinite(step):
         return none
-    threshold = significance_threshold(bins.size, alpha)
     y = fluctuation_field(x)
     scale = np.abs(x).mean() + 1.0
     if np.sqrt(np.mean(y**2)) <= 1e-9 * scale:  # no fluctuation at all: nothing to detect
-        return OscillationResult(False, None, 0.0, threshold, None, None, int(n_t), int(bins.size))
+        return OscillationResult(False, None, 0.0, None, None, None, int(n_t), int(bins.size))
     dz = float(np.median(np.diff(z))) if z is not None and len(z) > 1 else 1.0
     power, f, k = spectrum_2d(y, step, dz)
     s = power.sum(axis=1) / n_z
     s_t = np.maximum(s[bins], 1e-300 + 1e-30 * s[bins].max())
-    floor = noise_floor(f[bins], s_t)
-    ratio = s_t / floor
-    i = int(np.argmax(ratio))
-    strength = float(ratio[i])
+    f_t = f[bins]
+    floor, _ = noise_floor(f_t, s_t)
+    tests: dict[int, tuple[float, float]] = {}  # tested-bin index -> (leave-out ratio, its threshold)
+
+    def test(i: int) -> tuple[float, float]:
+        if i not in tests:
+            ratio_i, lev_i = _leave_out_ratio(f_t, s_t, i)
+            tests[i] = (ratio_i, float(significance_threshold(lev_i, alpha, bins.size)))
+        return tests[i]
+
+    for i in np.argsort(s_t / floor)[::-1][:N_CANDIDATES]:
+        test(int(i))
+    best = max(tests, key=lambda i: tests[i][0] / tests[i][1])
+    strength, threshold = tests[best]
     if strength < threshold:
         return OscillationResult(False, None, strength, threshold, None, None, int(n_t), int(bins.size))
-    # fundamental: a significant bin near 1/2 or 1/3 of the peak frequency takes over
-    j = int(bins[i])
+    # fundamental: a significant bin near 1/3 or 1/2 of the peak frequency takes over
+    peak = best
     for m in (3, 2):
-        near = np.flatnonzero(np.abs(bins - j / m) <= 1.0)
-        if near.size and ratio[near].max() >= threshold:
-            j = int(bins[near[np.argmax(ratio[near])]])
+        near = [int(i) for i in np.flatnonzero(np.abs(bins - bins[best] / m) <= 1.0)]
+        significant = [i for i in near if test(i)[0] >= test(i)[1]]
+        if significant:
+            peak = max(significant, key=lambda i: tests[i][0])
             break
+    j = int(bins[peak])
     log_s = np.full(s.shape, -np.inf)
     log_s[bins] = np.log(s_t)
     offset = _refine(log_s, j, int(bins[0]), int(bins[-1]))
@@ -261,8 +324,8 @@ def stationary_band_field(
 ):
     """Still bands plus Poisson counting noise: the null model of ``false_positive_rate``.
 
-    Random band pattern (2 to 5 S-bands, S or L at either wall, edges at random positions inside
-    slices), expected small beads per slice proportional to the covered S fraction (pure bands,
+    Random band pattern (2 n + 1 alternating bands, n = 2..5, S or L at the walls, edges at
+    random positions inside slices), expected small beads per slice proportional to the covered S fraction (pure bands,
     plus ``core_fraction`` of the S density inside L-bands for a radial core), scaled to
     ``n_small`` beads; every (time, slice) count is an independent Poisson draw. Returns
     (cs (n_samples, n_slices) int, rotation (n_samples,) rev).

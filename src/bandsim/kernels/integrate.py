@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .forces import add_ghosts, friction_pass, normal_pass
+from .forces import add_ghosts, contact_pass
 from .neighbours import build_half_list, cell_index, cell_starts, sort_order
 
 OK = 0
@@ -21,18 +21,11 @@ ERR_ESCAPED = 4
 
 
 @njit(parallel=True, cache=True)
-def predict_velocity(vel, force, inv_mass, dt, vstar):
-    """Velocity the kick would give without friction (the friction pass's predictor)."""
-    for i in prange(vel.shape[0]):
-        for c in range(3):
-            vstar[i, c] = vel[i, c] + dt * force[i, c] * inv_mass[i]
-
-
-@njit(parallel=True, cache=True)
-def kick_drift(pos, vel, omega, vstar, force2, torque, inv_mass, inv_inertia, radius, dt,
-               pos_at_build, block_start, drum_radius, drum_length, block_disp, block_bad):
-    """Kick and drift; per block: largest squared displacement since the list was built and the
-    first grain that is NaN or has left the drum (-1 if none)."""
+def kick_drift(pos, vel, omega, vstar, force_n, force_t, torque, inv_mass, inv_inertia, radius,
+               dt, pos_at_build, block_start, drum_radius, drum_length, block_disp, block_bad):
+    """Kick and drift, and the friction predictor v* = v_{n+1/2} + dt F_N/m for the next step;
+    per block: largest squared displacement since the list was built and the first grain that
+    is NaN or has left the drum (-1 if none)."""
     nblocks = block_start.size - 1
     for b in prange(nblocks):
         worst = 0.0
@@ -42,8 +35,9 @@ def kick_drift(pos, vel, omega, vstar, force2, torque, inv_mass, inv_inertia, ra
             ii = inv_inertia[i]
             d2 = 0.0
             for c in range(3):
-                v = vstar[i, c] + dt * force2[i, c] * im
+                v = vel[i, c] + dt * (force_n[i, c] + force_t[i, c]) * im
                 vel[i, c] = v
+                vstar[i, c] = v + dt * force_n[i, c] * im
                 omega[i, c] += dt * torque[i, c] * ii
                 pos[i, c] += dt * v
                 d = pos[i, c] - pos_at_build[i, c]
@@ -60,14 +54,16 @@ def kick_drift(pos, vel, omega, vstar, force2, torque, inv_mass, inv_inertia, ra
 
 
 @njit(cache=True)
-def rebuild(pos, vel, omega, radius, inv_mass, inv_inertia, species, grain_id, pos_at_build,
-            nbr, n_nbr, lo, cell_size, ncell, skin):
+def rebuild(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species, grain_id,
+            pos_at_build, force_n, nbr, n_nbr, lo, cell_size, ncell, skin):
     """Sort the grains by cell, permuting every per-grain array, and rebuild the half list.
     Returns the neighbour count needed (> nbr.shape[1] means: widen and call again)."""
     cells = cell_index(pos, lo, cell_size, ncell)
     order = sort_order(cells)
     pos[:] = pos[order]
     vel[:] = vel[order]
+    vstar[:] = vstar[order]
+    force_n[:] = force_n[order]
     omega[:] = omega[order]
     radius[:] = radius[order]
     inv_mass[:] = inv_mass[order]
@@ -82,29 +78,30 @@ def rebuild(pos, vel, omega, radius, inv_mass, inv_inertia, species, grain_id, p
 
 
 @njit(cache=True)
-def advance(n_steps, pos, vel, omega, radius, inv_mass, inv_inertia, species, grain_id,
+def advance(n_steps, pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species, grain_id,
             pos_at_build, nbr, n_nbr, block_start, lo, cell_size, ncell, skin,
             k0_over_r0, gamma0_over_r0sq, gamma_t, mu, dt, drum_radius, drum_length, omega_drum,
-            gx, gy, gz, max_overlap, force, force2, torque, vstar, ghost, ghost_hi, fn_pair,
-            fn_wall, block_max_overlap, block_worst_grain, block_disp, block_bad, need_rebuild, status):
+            gx, gy, gz, max_overlap, force_n, force_t, torque, ghost, ghost_hi,
+            block_max_overlap, block_worst_grain, block_disp, block_bad, need_rebuild, status):
     """Advance up to n_steps. status (int64[4]) gets (steps done, code, grain index or count, 0);
     the worst overlap ratio is returned. need_rebuild[0] carries the rebuild flag between calls."""
     half_skin_sq = 0.25 * skin * skin
     worst_overlap = 0.0
     for step in range(n_steps):
         if need_rebuild[0]:
-            need = rebuild(pos, vel, omega, radius, inv_mass, inv_inertia, species, grain_id,
-                           pos_at_build, nbr, n_nbr, lo, cell_size, ncell, skin)
+            need = rebuild(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species,
+                           grain_id, pos_at_build, force_n, nbr, n_nbr, lo, cell_size, ncell, skin)
             if need > nbr.shape[1]:
                 status[0] = step
                 status[1] = ERR_NEIGHBOUR_CAPACITY
                 status[2] = need
                 return worst_overlap
             need_rebuild[0] = 0
-        normal_pass(pos, vel, radius, inv_mass, nbr, n_nbr, block_start, k0_over_r0,
-                    gamma0_over_r0sq, drum_radius, drum_length, gx, gy, gz, force, ghost,
-                    ghost_hi, fn_pair, fn_wall, block_max_overlap, block_worst_grain)
-        add_ghosts(force, torque, ghost, ghost_hi, block_start, False)
+        contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species, mu, nbr,
+                     n_nbr, block_start, k0_over_r0, gamma0_over_r0sq, gamma_t, dt, drum_radius,
+                     drum_length, omega_drum, gx, gy, gz, force_n, force_t, torque, ghost,
+                     ghost_hi, block_max_overlap, block_worst_grain)
+        add_ghosts(force_n, force_t, torque, ghost, ghost_hi, block_start)
         ov = block_max_overlap.max()
         if ov > worst_overlap:
             worst_overlap = ov
@@ -113,18 +110,15 @@ def advance(n_steps, pos, vel, omega, radius, inv_mass, inv_inertia, species, gr
             status[1] = ERR_OVERLAP
             status[2] = block_worst_grain[np.argmax(block_max_overlap)]
             return worst_overlap
-        predict_velocity(vel, force, inv_mass, dt, vstar)
-        friction_pass(pos, vstar, omega, radius, inv_mass, inv_inertia, species, mu, nbr, n_nbr,
-                      block_start, fn_pair, fn_wall, gamma_t, dt, drum_radius, drum_length,
-                      omega_drum, force2, torque, ghost, ghost_hi)
-        add_ghosts(force2, torque, ghost, ghost_hi, block_start, True)
-        kick_drift(pos, vel, omega, vstar, force2, torque, inv_mass, inv_inertia, radius, dt,
-                   pos_at_build, block_start, drum_radius, drum_length, block_disp, block_bad)
+        kick_drift(pos, vel, omega, vstar, force_n, force_t, torque, inv_mass, inv_inertia,
+                   radius, dt, pos_at_build, block_start, drum_radius, drum_length, block_disp,
+                   block_bad)
         for b in range(block_bad.size):
-            if block_bad[b] >= 0:
+            g = block_bad[b]
+            if g >= 0:
                 status[0] = step + 1
-                status[1] = ERR_NAN if not np.isfinite(pos[block_bad[b], 0] + pos[block_bad[b], 1] + pos[block_bad[b], 2]) else ERR_ESCAPED
-                status[2] = block_bad[b]
+                status[1] = ERR_NAN if not np.isfinite(pos[g, 0] + pos[g, 1] + pos[g, 2]) else ERR_ESCAPED
+                status[2] = g
                 return worst_overlap
         if block_disp.max() > half_skin_sq:
             need_rebuild[0] = 1
