@@ -6,7 +6,7 @@ import math
 import time
 
 from .params import RunConfig
-from .simulate import prepare
+from .runner import prepare
 
 
 def drum_length_for(n_grains: int, base: RunConfig) -> float:

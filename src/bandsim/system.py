@@ -68,10 +68,13 @@ class System:
         self.worst_overlap = 0.0
         # per-grain state carried between steps (reordered with the grains)
         self.force_n = np.zeros((n, 3))  # normal + gravity force of the last step (N)
-        self.force_t = np.zeros((n, 3))
-        self.vstar = self.vel.copy()  # friction predictor, see kernels/forces.py
+        self.force_t = np.zeros((n, 3))  # friction force of the last step (N)
+        self.vstar = self.vel.copy()  # friction predictors, see kernels/forces.py
+        self.wstar = self.omega.copy()
+        self.ncont_prev = np.zeros(n)  # contacts per grain at the last step
+        self.ft_wall = np.zeros((n, 2, 3))  # friction memory: cylinder, cap
         self._setup_grid()
-        self._alloc(capacity=32)
+        self._alloc(capacity=16)
 
     @classmethod
     def from_config(cls, cfg: RunConfig, pos, radius, species, **overrides) -> "System":
@@ -99,6 +102,11 @@ class System:
         nb = self.threads
         self.nbr = np.zeros((n, capacity), dtype=np.int64)
         self.n_nbr = np.zeros(n, dtype=np.int64)
+        self.ft_pair = np.zeros((n, capacity, 3))  # friction memory per list slot
+        self.old_nbr = np.zeros_like(self.nbr)
+        self.old_n_nbr = np.zeros_like(self.n_nbr)
+        self.old_ft = np.zeros_like(self.ft_pair)
+        self.ncont = np.zeros(n)
         self.pos_at_build = self.pos.copy()
         self.block_start = np.linspace(0, n, nb + 1).round().astype(np.int64)
         self.torque = np.zeros((n, 3))
@@ -122,9 +130,10 @@ class System:
         left = int(n_steps)
         while left > 0:
             ov = _int.advance(
-                left, self.pos, self.vel, self.vstar, self.omega, self.radius, self.inv_mass,
-                self.inv_inertia, self.species, self.grain_id, self.pos_at_build, self.nbr,
-                self.n_nbr, self.block_start, self.grid_lo, self.cell_size, self.ncell, self.skin,
+                left, self.pos, self.vel, self.vstar, self.omega, self.wstar, self.radius,
+                self.inv_mass, self.inv_inertia, self.species, self.grain_id, self.ncont_prev,
+                self.ncont, self.ft_wall, self.pos_at_build, self.nbr, self.n_nbr, self.ft_pair,
+                self.old_nbr, self.old_n_nbr, self.old_ft, self.block_start, self.grid_lo, self.cell_size, self.ncell, self.skin,
                 self.k0_over_r0, self.gamma0_over_r0sq, self.gamma_t, self.mu, self.dt,
                 self.drum_radius, self.drum_length, self.omega_drum, *self.gravity,
                 self.max_overlap, self.force_n, self.force_t, self.torque, self.ghost,
@@ -144,8 +153,10 @@ class System:
             self._raise(code, info)
 
     def _grow(self, capacity):
+        """Widen the neighbour list. The pair friction memory (the implicit solver's warm start)
+        restarts from zero: rare (the list widens a few times per run at most) and deterministic."""
         pos_at_build = self.pos_at_build
-        self._alloc(capacity)  # the list is rebuilt on the next step anyway
+        self._alloc(capacity)  # the list is rebuilt on the next step
         self.pos_at_build = pos_at_build
 
     def _raise(self, code, index):

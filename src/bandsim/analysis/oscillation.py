@@ -59,7 +59,6 @@ __all__ = [
 ]
 
 MIN_TESTED_BINS = 8
-N_CANDIDATES = 5  # strongest bins of the full fit re-tested with their main lobe left out
 
 
 @dataclass(frozen=True)
@@ -173,20 +172,17 @@ def _design(f) -> np.ndarray:
     return np.vander(u, _floor_degree(u.size) + 1)
 
 
-def noise_floor(f, s, exclude=None):
-    """Median background of a spectrum, and the leverage of each bin's predicted floor.
+def noise_floor(f, s):
+    """Median background of a spectrum, and the leverage of each bin in its fit.
 
     exp of a least-absolute-deviation (median) fit of log s against a polynomial in log f
     (degree ``_floor_degree``: 2 with >= 40 bins, 1 with >= 16, else 0, the plain median).
-    ``f`` > 0 (cycles/rev), ``s`` > 0; ``exclude`` (boolean mask) leaves bins out of the fit
-    (a candidate peak's main lobe). Returns (floor at every f in units of s, leverage
-    h_i = a_i^T (A^T A)^-1 a_i over the fitted bins).
+    ``f`` > 0 (cycles/rev), ``s`` > 0. Returns (floor at every f in units of s, leverage
+    h_i = a_i^T (A^T A)^-1 a_i, the diagonal of the hat matrix).
     """
-    s = np.asarray(s, dtype=float)
     a = _design(f)
-    use = np.ones(s.size, bool) if exclude is None else ~np.asarray(exclude, bool)
-    beta = _l1_polyfit(a[use], np.log(s[use]))
-    leverage = np.einsum("ij,jk,ik->i", a, np.linalg.pinv(a[use].T @ a[use]), a)
+    beta = _l1_polyfit(a, np.log(np.asarray(s, dtype=float)))
+    leverage = np.einsum("ij,jk,ik->i", a, np.linalg.pinv(a.T @ a), a)
     return np.exp(a @ beta), leverage
 
 
@@ -198,34 +194,22 @@ _GH_W = _GH_W / np.sqrt(2.0 * np.pi)
 LAD_VARIANCE_FACTOR = 1.0 / (4.0 * (np.log(2.0) / 2.0) ** 2)
 
 
-def significance_threshold(leverage, alpha: float = 0.01, n_tests: int = 1):
-    """Peak-to-floor ratio K that one bin exceeds with probability alpha / n_tests under noise.
+def significance_threshold(leverage, alpha: float = 0.01) -> float:
+    """Peak-to-floor ratio K exceeded anywhere among the tested bins with probability ~alpha under noise.
 
-    Worst case for the noise: S / median ~ Exp(1) / ln 2 (two degrees of freedom, the least
-    concentrated spectrum), so P(S / median > K) = 2^-K; the fitted log-floor is in error by
-    eps ~ N(0, c h) (c = LAD_VARIANCE_FACTOR, h the bin's leverage: asymptotic theory of median
-    regression), so P(S / floor > K) = E[2^(-K exp(eps))] (Gauss-Hermite quadrature), solved for
-    K with scipy.optimize.brentq. With n_tests bins tested the family-wise false-alarm
-    probability is at most alpha (union bound). Without fit error K = log2(n_tests / alpha).
-    Vectorised over ``leverage``.
+    Worst case for the noise: S / median ~ Exp(1) / ln 2 in every bin (two degrees of freedom,
+    the least concentrated spectrum), so P(S / median > K) = 2^-K. The fitted log-floor is in
+    error by eps_i ~ N(0, c h_i) (c = LAD_VARIANCE_FACTOR, h_i the bin's leverage: asymptotic
+    theory of median regression), so P(S_i / floor_i > K) = E[2^(-K exp(eps_i))] (Gauss-Hermite
+    quadrature). K solves sum_i P_i(K) = alpha (scipy.optimize.brentq): a union bound on the
+    family-wise false-alarm probability. Without fit error K = log2(n_tests / alpha).
     """
-    lev = np.atleast_1d(np.asarray(leverage, dtype=float))
-    target = float(alpha) / max(int(n_tests), 1)
-    out = np.empty(lev.size)
-    for i, h in enumerate(lev):
-        sigma = np.sqrt(LAD_VARIANCE_FACTOR * max(h, 0.0))
-        out[i] = brentq(lambda k: float(np.sum(_GH_W * np.exp2(-k * np.exp(sigma * _GH_X)))) - target, 1e-3, 1e6)
-    return float(out[0]) if np.ndim(leverage) == 0 else out
+    sigma = np.sqrt(LAD_VARIANCE_FACTOR * np.clip(np.asarray(leverage, dtype=float), 0.0, None))[:, None]
 
+    def excess(k: float) -> float:
+        return float(np.sum(_GH_W * np.exp2(-k * np.exp(sigma * _GH_X)))) - float(alpha)
 
-def _leave_out_ratio(f, s, i: int, half_lobe: int = 2):
-    """Ratio s_i / floor_i and leverage with bins within ``half_lobe`` of i left out of the fit."""
-    idx = np.arange(s.size)
-    exclude = np.abs(idx - i) <= half_lobe
-    if exclude.all() or (~exclude).sum() < 3:
-        exclude = idx == i
-    floor, leverage = noise_floor(f, s, exclude)
-    return float(s[i] / floor[i]), float(leverage[i])
+    return float(brentq(excess, 1e-3, 1e6))
 
 
 def _refine(log_s, j: int, lo: int, hi: int) -> float:
@@ -270,29 +254,19 @@ def detect_oscillation(
     power, f, k = spectrum_2d(y, step, dz)
     s = power.sum(axis=1) / n_z
     s_t = np.maximum(s[bins], 1e-300 + 1e-30 * s[bins].max())
-    f_t = f[bins]
-    floor, _ = noise_floor(f_t, s_t)
-    tests: dict[int, tuple[float, float]] = {}  # tested-bin index -> (leave-out ratio, its threshold)
-
-    def test(i: int) -> tuple[float, float]:
-        if i not in tests:
-            ratio_i, lev_i = _leave_out_ratio(f_t, s_t, i)
-            tests[i] = (ratio_i, float(significance_threshold(lev_i, alpha, bins.size)))
-        return tests[i]
-
-    for i in np.argsort(s_t / floor)[::-1][:N_CANDIDATES]:
-        test(int(i))
-    best = max(tests, key=lambda i: tests[i][0] / tests[i][1])
-    strength, threshold = tests[best]
+    floor, leverage = noise_floor(f[bins], s_t)
+    threshold = significance_threshold(leverage, alpha)
+    ratio = s_t / floor
+    best = int(np.argmax(ratio))
+    strength = float(ratio[best])
     if strength < threshold:
         return OscillationResult(False, None, strength, threshold, None, None, int(n_t), int(bins.size))
     # fundamental: a significant bin near 1/3 or 1/2 of the peak frequency takes over
     peak = best
     for m in (3, 2):
-        near = [int(i) for i in np.flatnonzero(np.abs(bins - bins[best] / m) <= 1.0)]
-        significant = [i for i in near if test(i)[0] >= test(i)[1]]
-        if significant:
-            peak = max(significant, key=lambda i: tests[i][0])
+        near = np.flatnonzero((np.abs(bins - bins[best] / m) <= 1.0) & (ratio >= threshold))
+        if near.size:
+            peak = int(near[np.argmax(ratio[near])])
             break
     j = int(bins[peak])
     log_s = np.full(s.shape, -np.inf)

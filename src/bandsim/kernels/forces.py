@@ -1,11 +1,12 @@
 """The force pass of a step, composed from the contact law, the walls and the half list.
 
 For each contact, at positions x_n: the normal spring-dashpot force (damping with the half-step
-velocities v_{n-1/2}) and the tangential force against the sliding velocity predicted for the
-end of the kick, v* = v_{n-1/2} + dt F_N/m, where F_N is the normal-plus-gravity force of the
-previous step (the implicit friction of contact.py needs a predictor; lagging F_N by one step
-costs an O(dt^2) error in v* and saves a second pass over the contacts; in steady contact it
-is exact, so the creep velocity F/gamma_t of the paper's law is kept).
+velocities v_{n-1/2}) and the tangential force of the paper's law, solved implicitly (see
+contact.py): each step makes one scaled-Jacobi sweep of the implicit equation F = -gamma_t s_new,
+warm-started from the contact's force of the previous step, against the sliding velocity
+predicted for the end of the kick (v*, w* = velocities plus dt times the last step's forces).
+Its fixed point is the paper's law exactly; the Gershgorin scaling D makes every sweep a
+contraction without sign reversal, so no contact chatters.
 
 Threads: grains are split into contiguous index blocks (one per thread; a block is a slab of
 the drum since grains are sorted by cell). A block owns the rows of its own grains; what a
@@ -17,30 +18,30 @@ import math
 
 from numba import njit, prange
 
-from .contact import friction_scale, normal_damping, normal_force, normal_stiffness
+from .contact import friction_update, normal_damping, normal_force, normal_stiffness
 from .walls import cap_contact, cylinder_contact
 
-# ghost columns: normal force 0-2, tangential force 3-5, torque 6-8
-NGHOST = 9
+# ghost columns: normal force 0-2, tangential force 3-5, torque 6-8, contact count 9
+NGHOST = 10
 
 
 @njit(inline="always", cache=True)
-def _tangential(fn, nx, ny, nz, ux, uy, uz, mu, gamma_t, dt, inv_mt):
-    """Friction force on the first body from the relative surface velocity u (m/s)."""
+def _tangential(fn, nx, ny, nz, ux, uy, uz, ox, oy, oz, mu, gamma_t, dt, d_scale):
+    """Friction force on the first body (N), given the relative surface velocity u (m/s) and the
+    previous step's force o on it."""
     un = ux * nx + uy * ny + uz * nz
-    sx = ux - un * nx
-    sy = uy - un * ny
-    sz = uz - un * nz
-    cf = friction_scale(sx, sy, sz, fn, mu, gamma_t, dt, inv_mt)
-    return -cf * sx, -cf * sy, -cf * sz
+    on = ox * nx + oy * ny + oz * nz
+    return friction_update(ux - un * nx, uy - un * ny, uz - un * nz,
+                           ox - on * nx, oy - on * ny, oz - on * nz, fn, mu, gamma_t, dt, d_scale)
 
 
 @njit(parallel=True, cache=True)
-def contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species, mu, nbr, n_nbr,
+def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species, mu, nbr, n_nbr,
                  block_start, k0_over_r0, gamma0_over_r0sq, gamma_t, dt, drum_radius,
-                 drum_length, omega_drum, gx, gy, gz, force_n, force_t, torque, ghost, ghost_hi,
-                 block_max_overlap, block_worst_grain):
-    """Fill force_n (normal + gravity), force_t (friction) and torque for every grain."""
+                 drum_length, omega_drum, gx, gy, gz, ft_pair, ft_wall, ncont_prev, ncont,
+                 force_n, force_t, torque, ghost, ghost_hi, block_max_overlap, block_worst_grain):
+    """Fill force_n (normal + gravity), force_t (friction), torque and the contact counts for
+    every grain, and the friction memory ft_pair (per list slot) and ft_wall (cylinder, cap)."""
     nblocks = block_start.size - 1
     for b in prange(nblocks):
         lo = block_start[b]
@@ -53,12 +54,16 @@ def contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species,
                 force_n[i, c] = 0.0
                 force_t[i, c] = 0.0
                 torque[i, c] = 0.0
+            ncont[i] = 0.0
         for i in range(lo, hi):
             xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
             vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
             pxi, pyi, pzi = vstar[i, 0], vstar[i, 1], vstar[i, 2]
-            oxi, oyi, ozi = omega[i, 0], omega[i, 1], omega[i, 2]
+            oxi, oyi, ozi = wstar[i, 0], wstar[i, 1], wstar[i, 2]
             imi, iii, si = inv_mass[i], inv_inertia[i], species[i]
+            # Gershgorin weight of grain i: (contacts + 1) (1/m + R^2/I)
+            di = (ncont_prev[i] + 1.0) * (imi + ri * ri * iii)
+            nci = 0.0
             fnx = 0.0
             fny = 0.0
             fnz = 0.0
@@ -77,6 +82,9 @@ def contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species,
                 rsum = ri + rj
                 d2 = dx * dx + dy * dy + dz * dz
                 if d2 >= rsum * rsum:
+                    ft_pair[i, k, 0] = 0.0
+                    ft_pair[i, k, 1] = 0.0
+                    ft_pair[i, k, 2] = 0.0
                     continue
                 r = math.sqrt(d2)
                 nx = dx / r
@@ -92,15 +100,20 @@ def contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species,
                     worst = ov
                     worst_i = i
                 # relative surface velocity v*_i - v*_j - (R_i w_i + R_j w_j) x n
-                wx = ri * oxi + rj * omega[j, 0]
-                wy = ri * oyi + rj * omega[j, 1]
-                wz = ri * ozi + rj * omega[j, 2]
+                wx = ri * oxi + rj * wstar[j, 0]
+                wy = ri * oyi + rj * wstar[j, 1]
+                wz = ri * ozi + rj * wstar[j, 2]
                 ux = pxi - vstar[j, 0] - (wy * nz - wz * ny)
                 uy = pyi - vstar[j, 1] - (wz * nx - wx * nz)
                 uz = pzi - vstar[j, 2] - (wx * ny - wy * nx)
-                inv_mt = imi + inv_mass[j] + ri * ri * iii + rj * rj * inv_inertia[j]
-                Fx, Fy, Fz = _tangential(fn, nx, ny, nz, ux, uy, uz, mu[si, species[j]],
-                                         gamma_t, dt, inv_mt)
+                d_scale = di + (ncont_prev[j] + 1.0) * (inv_mass[j] + rj * rj * inv_inertia[j])
+                Fx, Fy, Fz = _tangential(fn, nx, ny, nz, ux, uy, uz, ft_pair[i, k, 0],
+                                         ft_pair[i, k, 1], ft_pair[i, k, 2], mu[si, species[j]],
+                                         gamma_t, dt, d_scale)
+                ft_pair[i, k, 0] = Fx
+                ft_pair[i, k, 1] = Fy
+                ft_pair[i, k, 2] = Fz
+                nci += 1.0
                 # n x F; the torque on i is -R_i (n x F), on j -R_j (n x F)
                 cx = ny * Fz - nz * Fy
                 cy = nz * Fx - nx * Fz
@@ -124,6 +137,7 @@ def contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species,
                     torque[j, 0] -= rj * cx
                     torque[j, 1] -= rj * cy
                     torque[j, 2] -= rj * cz
+                    ncont[j] += 1.0
                 else:
                     ghost[b, j, 0] -= fn * nx
                     ghost[b, j, 1] -= fn * ny
@@ -134,12 +148,12 @@ def contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species,
                     ghost[b, j, 6] -= rj * cx
                     ghost[b, j, 7] -= rj * cy
                     ghost[b, j, 8] -= rj * cz
+                    ghost[b, j, 9] += 1.0
                     if j + 1 > ghi:
                         ghi = j + 1
             # walls: Reff = R_i, m_eff = m_i
             kw = normal_stiffness(ri, k0_over_r0)
             gw = normal_damping(ri, gamma0_over_r0sq)
-            inv_mt = imi + ri * ri * iii
             mu_w = mu[si, 2]
             for wall in range(2):
                 if wall == 0:
@@ -149,8 +163,12 @@ def contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species,
                     nx = 0.0
                     ny = 0.0
                 if delta <= 0.0:
+                    ft_wall[i, wall, 0] = 0.0
+                    ft_wall[i, wall, 1] = 0.0
+                    ft_wall[i, wall, 2] = 0.0
                     continue
                 fn = normal_force(delta, vxi * nx + vyi * ny + vzi * nz, kw, gw)
+                nci += 1.0
                 if delta / ri > worst:
                     worst = delta / ri
                     worst_i = i
@@ -158,7 +176,12 @@ def contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species,
                 ux = pxi - ri * (oyi * nz - ozi * ny) - wvx
                 uy = pyi - ri * (ozi * nx - oxi * nz) - wvy
                 uz = pzi - ri * (oxi * ny - oyi * nx)
-                Fx, Fy, Fz = _tangential(fn, nx, ny, nz, ux, uy, uz, mu_w, gamma_t, dt, inv_mt)
+                Fx, Fy, Fz = _tangential(fn, nx, ny, nz, ux, uy, uz, ft_wall[i, wall, 0],
+                                         ft_wall[i, wall, 1], ft_wall[i, wall, 2], mu_w, gamma_t,
+                                         dt, di)
+                ft_wall[i, wall, 0] = Fx
+                ft_wall[i, wall, 1] = Fy
+                ft_wall[i, wall, 2] = Fz
                 fnx += fn * nx
                 fny += fn * ny
                 fnz += fn * nz
@@ -178,13 +201,14 @@ def contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species,
             torque[i, 0] += tx
             torque[i, 1] += ty
             torque[i, 2] += tz
+            ncont[i] += nci
         ghost_hi[b] = ghi
         block_max_overlap[b] = worst
         block_worst_grain[b] = worst_i
 
 
 @njit(cache=True)
-def add_ghosts(force_n, force_t, torque, ghost, ghost_hi, block_start):
+def add_ghosts(force_n, force_t, torque, ncont, ghost, ghost_hi, block_start):
     """Add each block's contributions to grains beyond it, in block order; zero what was used."""
     nblocks = block_start.size - 1
     for b in range(nblocks):
@@ -193,5 +217,6 @@ def add_ghosts(force_n, force_t, torque, ghost, ghost_hi, block_start):
                 force_n[j, c] += ghost[b, j, c]
                 force_t[j, c] += ghost[b, j, 3 + c]
                 torque[j, c] += ghost[b, j, 6 + c]
+            ncont[j] += ghost[b, j, 9]
             for c in range(NGHOST):
                 ghost[b, j, c] = 0.0

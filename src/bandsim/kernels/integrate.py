@@ -21,9 +21,11 @@ ERR_ESCAPED = 4
 
 
 @njit(parallel=True, cache=True)
-def kick_drift(pos, vel, omega, vstar, force_n, force_t, torque, inv_mass, inv_inertia, radius,
-               dt, pos_at_build, block_start, drum_radius, drum_length, block_disp, block_bad):
-    """Kick and drift, and the friction predictor v* = v_{n+1/2} + dt F_N/m for the next step;
+def kick_drift(pos, vel, omega, vstar, wstar, force_n, force_t, torque, inv_mass, inv_inertia,
+               radius, dt, pos_at_build, block_start, drum_radius, drum_length, block_disp,
+               block_bad):
+    """Kick and drift, and the friction predictors v* = v_{n+1/2} + dt F/m, w* = w_{n+1/2} + dt T/I
+    for the next step (F and T of this step: where the velocities head if forces persist);
     per block: largest squared displacement since the list was built and the first grain that
     is NaN or has left the drum (-1 if none)."""
     nblocks = block_start.size - 1
@@ -35,10 +37,13 @@ def kick_drift(pos, vel, omega, vstar, force_n, force_t, torque, inv_mass, inv_i
             ii = inv_inertia[i]
             d2 = 0.0
             for c in range(3):
-                v = vel[i, c] + dt * (force_n[i, c] + force_t[i, c]) * im
+                a = dt * (force_n[i, c] + force_t[i, c]) * im
+                v = vel[i, c] + a
                 vel[i, c] = v
-                vstar[i, c] = v + dt * force_n[i, c] * im
-                omega[i, c] += dt * torque[i, c] * ii
+                vstar[i, c] = v + a
+                alpha = dt * torque[i, c] * ii
+                omega[i, c] += alpha
+                wstar[i, c] = omega[i, c] + alpha
                 pos[i, c] += dt * v
                 d = pos[i, c] - pos_at_build[i, c]
                 d2 += d * d
@@ -54,54 +59,85 @@ def kick_drift(pos, vel, omega, vstar, force_n, force_t, torque, inv_mass, inv_i
 
 
 @njit(cache=True)
-def rebuild(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species, grain_id,
-            pos_at_build, force_n, nbr, n_nbr, lo, cell_size, ncell, skin):
-    """Sort the grains by cell, permuting every per-grain array, and rebuild the half list.
-    Returns the neighbour count needed (> nbr.shape[1] means: widen and call again)."""
+def remap_friction(order, nbr, n_nbr, ft_pair, old_nbr, old_n_nbr, old_ft):
+    """Carry each contact's friction force (the solver's warm start) over to the new list.
+    order[i] is the old index of new grain i; a pair sits in the row of its lower index."""
+    for i in range(nbr.shape[0]):
+        a = order[i]
+        for k in range(n_nbr[i]):
+            b = order[nbr[i, k]]
+            row, other, sign = (a, b, 1.0) if a < b else (b, a, -1.0)
+            ft_pair[i, k, 0] = 0.0
+            ft_pair[i, k, 1] = 0.0
+            ft_pair[i, k, 2] = 0.0
+            for kk in range(old_n_nbr[row]):
+                if old_nbr[row, kk] == other:
+                    for c in range(3):
+                        ft_pair[i, k, c] = sign * old_ft[row, kk, c]
+                    break
+
+
+@njit(cache=True)
+def rebuild(pos, vel, vstar, omega, wstar, radius, inv_mass, inv_inertia, species, grain_id,
+            ncont_prev, ft_wall, pos_at_build, nbr, n_nbr, ft_pair, old_nbr, old_n_nbr, old_ft,
+            lo, cell_size, ncell, skin):
+    """Sort the grains by cell, permuting every per-grain array, rebuild the half list and carry
+    the friction memory over. Returns the neighbour count needed (> nbr.shape[1]: widen, call again)."""
     cells = cell_index(pos, lo, cell_size, ncell)
     order = sort_order(cells)
     pos[:] = pos[order]
     vel[:] = vel[order]
     vstar[:] = vstar[order]
-    force_n[:] = force_n[order]
     omega[:] = omega[order]
+    wstar[:] = wstar[order]
     radius[:] = radius[order]
     inv_mass[:] = inv_mass[order]
     inv_inertia[:] = inv_inertia[order]
     species[:] = species[order]
     grain_id[:] = grain_id[order]
+    ncont_prev[:] = ncont_prev[order]
+    ft_wall[:] = ft_wall[order]
+    old_nbr[:] = nbr
+    old_n_nbr[:] = n_nbr
+    old_ft[:] = ft_pair
     cells = cells[order]
     start = cell_starts(cells, ncell[0] * ncell[1] * ncell[2])
     need = build_half_list(pos, radius, cells, start, ncell, skin, nbr, n_nbr)
+    if need <= nbr.shape[1]:
+        remap_friction(order, nbr, n_nbr, ft_pair, old_nbr, old_n_nbr, old_ft)
     pos_at_build[:] = pos
     return need
 
 
 @njit(cache=True)
-def advance(n_steps, pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species, grain_id,
-            pos_at_build, nbr, n_nbr, block_start, lo, cell_size, ncell, skin,
-            k0_over_r0, gamma0_over_r0sq, gamma_t, mu, dt, drum_radius, drum_length, omega_drum,
-            gx, gy, gz, max_overlap, force_n, force_t, torque, ghost, ghost_hi,
-            block_max_overlap, block_worst_grain, block_disp, block_bad, need_rebuild, status):
+def advance(n_steps, pos, vel, vstar, omega, wstar, radius, inv_mass, inv_inertia, species,
+            grain_id, ncont_prev, ncont, ft_wall, pos_at_build, nbr, n_nbr, ft_pair, old_nbr,
+            old_n_nbr, old_ft, block_start, lo, cell_size, ncell, skin, k0_over_r0,
+            gamma0_over_r0sq, gamma_t, mu, dt, drum_radius, drum_length, omega_drum, gx, gy, gz,
+            max_overlap, force_n, force_t, torque, ghost, ghost_hi, block_max_overlap,
+            block_worst_grain, block_disp, block_bad, need_rebuild, status):
     """Advance up to n_steps. status (int64[4]) gets (steps done, code, grain index or count, 0);
     the worst overlap ratio is returned. need_rebuild[0] carries the rebuild flag between calls."""
     half_skin_sq = 0.25 * skin * skin
     worst_overlap = 0.0
     for step in range(n_steps):
         if need_rebuild[0]:
-            need = rebuild(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species,
-                           grain_id, pos_at_build, force_n, nbr, n_nbr, lo, cell_size, ncell, skin)
+            need = rebuild(pos, vel, vstar, omega, wstar, radius, inv_mass, inv_inertia, species,
+                           grain_id, ncont_prev, ft_wall, pos_at_build, nbr, n_nbr, ft_pair,
+                           old_nbr, old_n_nbr, old_ft, lo, cell_size, ncell, skin)
             if need > nbr.shape[1]:
                 status[0] = step
                 status[1] = ERR_NEIGHBOUR_CAPACITY
                 status[2] = need
                 return worst_overlap
             need_rebuild[0] = 0
-        contact_pass(pos, vel, vstar, omega, radius, inv_mass, inv_inertia, species, mu, nbr,
+        contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species, mu, nbr,
                      n_nbr, block_start, k0_over_r0, gamma0_over_r0sq, gamma_t, dt, drum_radius,
-                     drum_length, omega_drum, gx, gy, gz, force_n, force_t, torque, ghost,
-                     ghost_hi, block_max_overlap, block_worst_grain)
-        add_ghosts(force_n, force_t, torque, ghost, ghost_hi, block_start)
+                     drum_length, omega_drum, gx, gy, gz, ft_pair, ft_wall, ncont_prev, ncont,
+                     force_n, force_t, torque, ghost, ghost_hi, block_max_overlap,
+                     block_worst_grain)
+        add_ghosts(force_n, force_t, torque, ncont, ghost, ghost_hi, block_start)
+        ncont_prev[:] = ncont
         ov = block_max_overlap.max()
         if ov > worst_overlap:
             worst_overlap = ov
@@ -110,7 +146,7 @@ def advance(n_steps, pos, vel, vstar, omega, radius, inv_mass, inv_inertia, spec
             status[1] = ERR_OVERLAP
             status[2] = block_worst_grain[np.argmax(block_max_overlap)]
             return worst_overlap
-        kick_drift(pos, vel, omega, vstar, force_n, force_t, torque, inv_mass, inv_inertia,
+        kick_drift(pos, vel, omega, vstar, wstar, force_n, force_t, torque, inv_mass, inv_inertia,
                    radius, dt, pos_at_build, block_start, drum_radius, drum_length, block_disp,
                    block_bad)
         for b in range(block_bad.size):

@@ -1,0 +1,151 @@
+"""The ``bandsim`` command: run, collide, bench, analyze.
+
+Exit statuses: 0 success; 2 invalid input (config, arguments); 3 the simulation became
+unphysical (NaN, grain out of the drum, overlap beyond bound); 4 the bed did not settle;
+75 interrupted by SIGTERM/SIGINT after writing a checkpoint (resume by running again).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+EXIT_INPUT = 2
+EXIT_UNPHYSICAL = 3
+EXIT_FILL = 4
+
+
+def _print_json(obj) -> None:
+    print(json.dumps(obj, indent=2, sort_keys=True))
+
+
+def _fail(msg: str, code: int) -> int:
+    print(f"bandsim: error: {msg}", file=sys.stderr)
+    return code
+
+
+def cmd_run(args) -> int:
+    from .params import RunConfig
+    from .runner import simulate
+    from .store import write_netcdf
+
+    cfg = RunConfig.from_yaml(args.config)
+    if args.threads is not None:
+        cfg = cfg.replace(threads=args.threads)
+    out = Path(args.output)
+    if out.suffix != ".nc":
+        raise ValueError(f"-o {out}: the output must be a netCDF file ending in .nc")
+    ds = simulate(cfg)
+    write_netcdf(ds, out)
+    print(f"wrote {out}: {ds.attrs['n_small']} small + {ds.attrs['n_large']} large grains, "
+          f"{float(ds.rotation[-1]):.2f} revolutions, {ds.attrs['particle_steps_per_s']:.3g} particle-steps/s",
+          file=sys.stderr)
+    return 0
+
+
+def cmd_collide(args) -> int:
+    from .collide import collide
+    from .params import RunConfig
+
+    cfg = RunConfig.from_yaml(args.config) if args.config else RunConfig()
+    res = collide(args.pair, args.speed, args.angle, args.spin, args.dt_fraction, cfg)
+    if args.json:
+        _print_json(res)
+    else:
+        for k, v in res.items():
+            print(f"{k:32s} {v}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import bench, bench_config
+    from .params import RunConfig
+
+    if args.config:
+        cfg = RunConfig.from_yaml(args.config)
+        if args.threads is not None:
+            cfg = cfg.replace(threads=args.threads)
+    else:
+        extra = {} if args.dt_fraction is None else {"dt_fraction": args.dt_fraction}
+        cfg = bench_config(args.grains, threads=args.threads or 1, **extra)
+    res = bench(cfg, args.steps)
+    if args.json:
+        _print_json(res)
+    else:
+        print(f"{res['n_grains']} grains, {res['threads']} thread(s): "
+              f"{res['particle_steps_per_s']:.3g} particle-steps/s ({res['wall_s']:.2f} s for {res['steps']} steps)")
+    return 0
+
+
+def cmd_analyze(args) -> int:
+    from .analysis import analyze_file
+
+    res = analyze_file(args.run)
+    if args.json:
+        _print_json(res)
+    else:
+        for k, v in res.items():
+            if k != "parameters":
+                print(f"{k:32s} {v}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="bandsim", description=__doc__.splitlines()[0])
+    from . import __version__
+
+    p.add_argument("--version", action="version", version=f"bandsim {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="run one simulation from a YAML config and write its netCDF file")
+    r.add_argument("config", help="YAML run configuration (keys: see docs/config.md)")
+    r.add_argument("-o", "--output", required=True, help="output netCDF file (.nc)")
+    r.add_argument("--threads", type=int, help="Numba threads (overrides the config)")
+    r.set_defaults(func=cmd_run)
+
+    c = sub.add_parser("collide", help="one binary or wall impact without gravity, against theory")
+    c.add_argument("--pair", required=True, choices=["SS", "SL", "LL", "SW", "LW"])
+    c.add_argument("--speed", type=float, required=True, help="approach speed (m/s)")
+    c.add_argument("--angle", type=float, default=0.0, help="impact angle from the wall normal (deg)")
+    c.add_argument("--spin", type=float, default=0.0, help="initial spin (rad/s), wall impacts")
+    c.add_argument("--dt-fraction", type=float, default=None, help="N_dt: dt = t_c / N_dt")
+    c.add_argument("--config", help="YAML config for the contact parameters (default: the paper's)")
+    c.add_argument("--json", action="store_true", help="print JSON")
+    c.set_defaults(func=cmd_collide)
+
+    b = sub.add_parser("bench", help="time the rotating drum (particle-steps per second)")
+    b.add_argument("--grains", type=int, default=13000)
+    b.add_argument("--steps", type=int, default=2000)
+    b.add_argument("--threads", type=int, default=None)
+    b.add_argument("--dt-fraction", type=float, default=None)
+    b.add_argument("--config", help="time this run config instead")
+    b.add_argument("--json", action="store_true")
+    b.set_defaults(func=cmd_bench)
+
+    a = sub.add_parser("analyze", help="segregation, bands and oscillations of a run file")
+    a.add_argument("run", help="run netCDF file")
+    a.add_argument("--json", action="store_true")
+    a.set_defaults(func=cmd_analyze)
+    return p
+
+
+def main(argv=None) -> int:
+    from .fill import FillError
+    from .params import ConfigError
+    from .system import SimulationError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, ValueError, FileNotFoundError) as exc:
+        return _fail(str(exc), EXIT_INPUT)
+    except SimulationError as exc:
+        return _fail(f"simulation stopped: {exc}; no output was written", EXIT_UNPHYSICAL)
+    except FillError as exc:
+        return _fail(f"filling failed: {exc}; no output was written", EXIT_FILL)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,180 @@
+"""Figures of the paper from run files and phase tables (PNG, matplotlib Agg canvas).
+
+Uses matplotlib's object API (``Figure`` + ``FigureCanvasAgg``): no pyplot state and no change
+of the global backend. Imports ``bandsim.analysis`` only, never the engine.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.figure import Figure
+
+from .analysis.bands import binary_map
+from .analysis.segregation import slice_edges
+
+__all__ = [
+    "plot_spacetime",
+    "plot_spacetime_binary",
+    "plot_delta_seg",
+    "plot_phase_oscillation",
+    "plot_phase_bands",
+]
+
+DPI = 120
+
+
+def _figure(width=6.4, height=4.8) -> Figure:
+    fig = Figure(figsize=(width, height), dpi=DPI)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, format="png", dpi=DPI, bbox_inches="tight")
+    return path
+
+
+def _time_edges(rotation) -> np.ndarray:
+    """Cell edges (rev) around sample revolutions, for pcolormesh."""
+    r = np.asarray(rotation, dtype=float)
+    if r.size == 1:
+        return np.array([r[0] - 0.5, r[0] + 0.5])
+    mid = 0.5 * (r[1:] + r[:-1])
+    return np.concatenate([[r[0] - (mid[0] - r[0])], mid, [r[-1] + (r[-1] - mid[-1])]])
+
+
+def _spacetime_axes(ds):
+    cs = ds["cs"].transpose("time", "z").values
+    z_edges_cm = 100.0 * slice_edges(ds["z"].values, float(ds.attrs["drum_length"]))
+    t_edges = _time_edges(ds["rotation"].values)
+    return cs, z_edges_cm, t_edges
+
+
+def plot_spacetime(ds, path, title: str | None = None) -> Path:
+    """Grey-scale space-time plot of c_s(z, t) (paper Fig. 3): z across (cm), revolutions up.
+
+    Darker = more small beads; colour bar in small beads per slice.
+    """
+    cs, z_edges, t_edges = _spacetime_axes(ds)
+    fig = _figure(5.0, 6.0)
+    ax = fig.add_subplot()
+    mesh = ax.pcolormesh(z_edges, t_edges, cs, cmap="gray_r", shading="flat", rasterized=True)
+    ax.set_xlabel("axial position z (cm)")
+    ax.set_ylabel("time (revolutions)")
+    ax.set_title(title or "space-time plot of $c_s(z,t)$")
+    cbar = fig.colorbar(mesh, ax=ax)
+    cbar.set_label("small beads per slice")
+    return _save(fig, path)
+
+
+def plot_spacetime_binary(ds, path, title: str | None = None) -> Path:
+    """Binary space-time map (paper Fig. 1a): black where the slice holds more than N_s / #slices small beads."""
+    cs, z_edges, t_edges = _spacetime_axes(ds)
+    binary = binary_map(cs).astype(int)
+    fig = _figure(5.0, 6.0)
+    ax = fig.add_subplot()
+    cmap = ListedColormap(["white", "black"])
+    mesh = ax.pcolormesh(
+        z_edges, t_edges, binary, cmap=cmap, norm=BoundaryNorm([-0.5, 0.5, 1.5], 2), shading="flat", rasterized=True
+    )
+    ax.set_xlabel("axial position z (cm)")
+    ax.set_ylabel("time (revolutions)")
+    ax.set_title(title or "small-bead rich slices (count > $N_s$/#slices)")
+    cbar = fig.colorbar(mesh, ax=ax, ticks=[0, 1])
+    cbar.ax.set_yticklabels(["L: count ≤ mean", "S: count > mean"])
+    cbar.set_label("slice class (small beads per slice vs $N_s$/#slices)")
+    return _save(fig, path)
+
+
+def plot_delta_seg(df_series, path, delta_seg_mixed: float | None = None, title: str | None = None) -> Path:
+    """Delta_seg, Delta_left and Delta_right vs revolutions (paper Figs. 2 and 4).
+
+    ``df_series`` is ``delta_seg_series(ds)``; the mixed-state noise floor is a dashed line.
+    """
+    fig = _figure(7.0, 4.0)
+    ax = fig.add_subplot()
+    r = df_series["rotation"]
+    ax.plot(r, df_series["delta_seg"], color="k", lw=1.5, label=r"$\Delta^{seg}$")
+    ax.plot(r, df_series["delta_seg_left"], color="tab:blue", lw=0.9, label=r"$\Delta^{seg}_{left}$ [0, l/2]")
+    ax.plot(r, df_series["delta_seg_right"], color="tab:red", lw=0.9, label=r"$\Delta^{seg}_{right}$ [l/2, l]")
+    if delta_seg_mixed is not None and np.isfinite(delta_seg_mixed):
+        ax.axhline(delta_seg_mixed, color="0.4", ls="--", lw=1.0, label=f"random mixture ({delta_seg_mixed:.3f})")
+    ax.set_xlabel("time (revolutions)")
+    ax.set_ylabel(r"segregation function $\Delta^{seg}$ (dimensionless)")
+    ax.set_ylim(bottom=0)
+    ax.set_title(title or "degree of axial segregation")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def _grid(table, value: str):
+    """(matrix [contrast, length], lengths (m), contrasts) of ``value`` from a phase table."""
+    pivot = table.pivot_table(index="contrast", columns="drum_length", values=value, aggfunc="first")
+    pivot = pivot.sort_index(axis=0).sort_index(axis=1)
+    return pivot.to_numpy(dtype=float), pivot.columns.to_numpy(dtype=float), pivot.index.to_numpy(dtype=float)
+
+
+def _heatmap(ax, fig, table, value, cbar_label, vmin=None, vmax=None, cmap="viridis", annotate=None):
+    grid, lengths, contrasts = _grid(table, value)
+    image = ax.imshow(grid, origin="lower", aspect="auto", cmap=cmap, vmin=vmin, vmax=vmax)
+    ax.set_xticks(range(lengths.size), [f"{100 * v:g}" for v in lengths])
+    ax.set_yticks(range(contrasts.size), [f"{v:.3g}" for v in contrasts])
+    ax.set_xlabel("drum length l (cm)")
+    ax.set_ylabel(r"friction contrast $\mu_{SS}/\mu_{LL}$ (dimensionless)")
+    cbar = fig.colorbar(image, ax=ax)
+    cbar.set_label(cbar_label)
+    if annotate is not None:
+        lookup = {(float(row.drum_length), float(row.contrast)): row for row in table.itertuples(index=False)}
+        finite = grid[np.isfinite(grid)]
+        mid = 0.5 * (finite.min() + finite.max()) if finite.size else 0.0
+        for i, c in enumerate(contrasts):
+            for j, length in enumerate(lengths):
+                row = lookup.get((float(length), float(c)))
+                if row is None:
+                    ax.text(j, i, "no runs", ha="center", va="center", fontsize=7, color="0.5")
+                    continue
+                colour = "white" if not np.isfinite(grid[i, j]) or grid[i, j] < mid else "black"
+                ax.text(j, i, annotate(row), ha="center", va="center", fontsize=7, color=colour)
+    return image
+
+
+def plot_phase_oscillation(table, path, title: str | None = None) -> Path:
+    """Heat map of the fraction of seeds oscillating over (drum length, contrast); cells annotated
+    with the fraction, the median period (rev) and the number of seeds."""
+
+    def label(row):
+        period = row.median_period_rotations
+        p = f"T={period:.3g} rev" if np.isfinite(period) else "T: -"
+        return f"{row.fraction_oscillating:.2f}\n{p}\nn={row.n_seeds}"
+
+    fig = _figure(7.0, 5.0)
+    ax = fig.add_subplot()
+    _heatmap(ax, fig, table, "fraction_oscillating", "fraction of seeds oscillating (dimensionless)", 0, 1, "magma",
+             label)
+    ax.set_title(title or "oscillating bands: fraction of seeds")
+    return _save(fig, path)
+
+
+def plot_phase_bands(table, path, title: str | None = None) -> Path:
+    """Heat maps of the median numbers of S-bands and of L-bands over (drum length, contrast);
+    cells annotated with median [min-max] and the number of seeds."""
+    fig = _figure(12.0, 5.0)
+    for k, species in enumerate(("s", "l")):
+        ax = fig.add_subplot(1, 2, k + 1)
+
+        def label(row, sp=species):
+            med, lo, hi = (getattr(row, f"n_{sp}_bands_{q}") for q in ("median", "min", "max"))
+            return f"{med:g} [{lo:g}-{hi:g}]\nn={row.n_seeds}"
+
+        _heatmap(ax, fig, table, f"n_{species}_bands_median", f"median number of {species.upper()}-bands (bands)",
+                 cmap="viridis", annotate=label)
+        ax.set_title(f"final {species.upper()}-bands (median over seeds)")
+    fig.suptitle(title or "number of bands in the final state")
+    return _save(fig, path)
