@@ -16,7 +16,7 @@ log() { printf 'slurm-down: %s\n' "$*" >&2; }
 
 # stop_pidfile FILE EXPECTED_EXE_BASENAME
 stop_pidfile() {
-    local file=$1 want=$2 pid exe i
+    local file=$1 want=$2 pid exe base i
     [[ -e $file ]] || return 0
     pid=$(tr -dc '0-9' <"$file")
     if [[ -z $pid ]] || ! kill -0 "$pid" 2>/dev/null; then
@@ -25,8 +25,12 @@ stop_pidfile() {
         return 0
     fi
     # Guard against a recycled PID: only signal the program the PID file was written by.
+    # Debian installs the daemons as alternatives (/usr/sbin/slurmctld -> slurmctld-wlm), and an
+    # upgraded binary shows as "... (deleted)", so accept "NAME" and "NAME-*".
     exe=$(readlink "/proc/$pid/exe" 2>/dev/null || true)
-    if [[ ${exe##*/} != "$want" ]]; then
+    base=${exe##*/}
+    base=${base% (deleted)}
+    if [[ $base != "$want" && $base != "$want"-* ]]; then
         log "$want: PID $pid from $file is '${exe:-?}', not $want: leaving it alone, removing $file"
         rm -f "$file"
         return 0

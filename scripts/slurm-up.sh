@@ -16,7 +16,11 @@
 #     --slurm-init-seconds-before-status-checks 10
 #
 # The plugin silently falls back to sacct unless MinJobAge (300 here) >= 3 x the first-check delay,
-# so keep --slurm-init-seconds-before-status-checks <= 100. Always run snakemake under `timeout`.
+# so keep --slurm-init-seconds-before-status-checks <= 100. Do not set a slurm_account resource
+# (the plugin would check it with sacctmgr/sshare, which need accounting). In plugin 2.8.0
+# --slurm-no-account is accepted but unused (it still prints "trying to guess" warnings, harmless).
+# Always run snakemake under `timeout -k 30 300 ...`: a plain SIGTERM makes a stuck snakemake
+# "exit after finishing currently running jobs", i.e. wait on forever. See docs/slurm-local.md.
 #
 # Environment knobs (all optional):
 #   SLURM_UP_TIMEOUT   seconds to wait for the node to become idle (default 120)
@@ -131,6 +135,13 @@ CPS=$(hwval CoresPerSocket) TPC=$(hwval ThreadsPerCore) MEM=$(hwval RealMemory)
 [[ -n $CPUS && -n $MEM ]] || die "cannot parse slurmd -C output: $hw"
 MEM=$((MEM * MEM_PCT / 100))
 
+# Bind the daemons (and srun) to loopback instead of 0.0.0.0 when the host name resolves to
+# 127.0.0.1 (as on these machines); otherwise keep SLURM's default wildcard bind.
+COMM_PARAMS=""
+if [[ $(getent ahostsv4 "$NODE" 2>/dev/null | awk 'NR==1{print $1}') == 127.0.0.1 ]]; then
+    COMM_PARAMS="CommunicationParameters=NoCtldInAddrAny,NoInAddrAny"
+fi
+
 new_conf=$(cat <<EOF
 # Written by scripts/slurm-up.sh - one-node test cluster, accounting off.
 ClusterName=local
@@ -140,6 +151,7 @@ SlurmdUser=root
 SlurmctldPort=6817
 SlurmdPort=6818
 AuthType=auth/munge
+${COMM_PARAMS}
 CryptoType=crypto/munge
 StateSaveLocation=$STATE_DIR
 SlurmdSpoolDir=$SPOOL_DIR
@@ -229,13 +241,32 @@ if ! pid_alive "$CTLD_PID"; then
     log "starting slurmctld"
     setsid /usr/sbin/slurmctld </dev/null >/dev/null 2>&1 || die "slurmctld failed to start"
 fi
+slurmd_started=0
 if ! pid_alive "$SLURMD_PID"; then
     rm -f "$SLURMD_PID"
+    slurmd_started=$(($(date +%s) - 1))
     log "starting slurmd"
     setsid /usr/sbin/slurmd </dev/null >/dev/null 2>&1 || die "slurmd failed to start"
 fi
 
+# The daemons fork into the background before they write their PID files: give them a moment.
+for _ in $(seq 100); do
+    pid_alive "$CTLD_PID" && pid_alive "$SLURMD_PID" && break
+    sleep 0.1
+done
+
 # ---------------------------------------------------------------- wait for an idle node
+# slurmctld restores the node's last state from $STATE_DIR, so right after a restart sinfo may say
+# "idle" before the new slurmd has registered: when slurmd was started here, also wait until the
+# controller reports a SlurmdStartTime from this start.
+slurmd_registered() {
+    ((slurmd_started)) || return 0
+    local t
+    t=$(timeout 10 scontrol show node "$NODE" -o 2>/dev/null | tr ' ' '\n' | sed -n 's/^SlurmdStartTime=//p')
+    [[ -n $t && $t != None ]] || return 1
+    t=$(date -d "$t" +%s 2>/dev/null) || return 1
+    ((t >= slurmd_started))
+}
 deadline=$(($(date +%s) + WAIT_S))
 state=""
 while :; do
@@ -243,9 +274,9 @@ while :; do
     pid_alive "$SLURMD_PID" || die "slurmd is not running (see $LOG_DIR/slurmd.log)"
     state=$(node_state)
     case $state in
-        idle) break ;;
-        mixed | allocated | completing) break ;;
-        drain* | drained* | down | fail* | *drain)
+        idle | mixed | allocated | completing) slurmd_registered && break ;;
+        inval*) die "node $NODE registered as invalid (hardware differs from slurm.conf? see $LOG_DIR/slurmctld.log)" ;;
+        drain* | down* | fail* | *drain)
             log "node $NODE is '$state': resuming it"
             timeout 10 scontrol update nodename="$NODE" state=resume 2>&1 | sed 's/^/slurm-up:   /' >&2 || true
             ;;

@@ -119,6 +119,17 @@ def collide(pair: str = "SS", speed: float = 0.5, angle_deg: float = 0.0, spin: 
             regime="sliding" if table["mu"] * j_n < m_t * abs(s0) else "rolling",
             mu=table["mu"],
         )
+    else:  # head-on: no tangential motion may appear
+        v = system.by_id(system.vel)
+        w = system.by_id(system.omega)
+        out.update(
+            tangential_velocity=float(np.hypot(*(v[1, :2] - v[0, :2]))),
+            tangential_velocity_expected=0.0,
+            spin_after=float(np.linalg.norm(w[0])),
+            spin_expected=0.0,
+            regime="head-on",
+            mu=table["mu"],
+        )
     return {k: (float(v) if isinstance(v, (np.floating, float)) else v) for k, v in out.items()}
 
 

@@ -48,7 +48,7 @@ _RANGES: dict[str, tuple] = {
     "mu_sl": (0.0, 10.0, True, True),
     "mu_sw": (0.0, 10.0, True, True),
     "mu_lw": (0.0, 10.0, True, True),
-    "dt_fraction": (5.0, 1e6, True, True),
+    "dt_fraction": (0.0, 1e6, False, True),
     "skin": (0.0, None, False, True),
     "revolutions": (0.0, 1e6, True, True),
     "sample_every_rev": (0.0, None, False, True),
@@ -183,9 +183,11 @@ class RunConfig:
                 f"r_large = {self.R_L!r} must be larger than r_small = {self.r_small!r} (R_L > R_S)"
             )
         if self.dt_fraction < MIN_DT_FRACTION:
+            tc = self.collision_time
             raise ConfigError(
-                f"dt_fraction = {self.dt_fraction!r} gives a time step above the stability limit; "
-                f"allowed: dt_fraction >= {MIN_DT_FRACTION} (dt <= t_c/{MIN_DT_FRACTION:g})"
+                f"dt_fraction = {self.dt_fraction!r} gives dt = {tc / self.dt_fraction:.3g} s, above the "
+                f"stability limit; allowed: dt_fraction >= {MIN_DT_FRACTION:g} (dt <= t_c/{MIN_DT_FRACTION:g} "
+                f"= {tc / MIN_DT_FRACTION:.3g} s; explicit integration diverges beyond dt = 2/omega0 = t_c/1.57)"
             )
         if self.R_d < 3 * self.R_L:
             raise ConfigError(

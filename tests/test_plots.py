@@ -1,0 +1,71 @@
+"""The plotting functions write readable, non-trivial PNG files."""
+
+import matplotlib.image as mpimg
+import numpy as np
+import pandas as pd
+import pytest
+
+import synthetic as syn
+from bandsim import plots
+from bandsim.analysis import delta_seg_mixed, delta_seg_series, phase_bands, phase_oscillation
+
+
+def _check_png(path, min_bytes=8_000):
+    assert path.exists() and path.stat().st_size > min_bytes
+    image = mpimg.imread(path)
+    assert image.ndim == 3 and image.shape[0] > 200 and image.shape[1] > 200
+    assert float(image[..., :3].std()) > 0.02  # not a blank canvas
+
+
+@pytest.fixture(scope="module")
+def run():
+    return syn.oscillating_positions(period_rev=8.0, n_rev=60.0, seed=0)
+
+
+@pytest.fixture(scope="module")
+def runs_table():
+    rows = []
+    for length in (0.4, 0.8, 1.6):
+        for contrast in (0.5, 0.75, 1.0):
+            for seed in range(3):
+                osc = contrast < 1 and seed <= (contrast < 0.6)
+                rows.append(dict(drum_length=length, contrast=contrast, seed=seed, oscillating=osc,
+                                 oscillation_period_rotations=8.0 + seed if osc else None,
+                                 n_s_bands=1 + int(4 * length) // 2 + seed % 2, n_l_bands=int(4 * length) // 2 + 1))
+    return pd.DataFrame(rows)
+
+
+def test_plot_spacetime(run, tmp_path):
+    path = plots.plot_spacetime(run, tmp_path / "st.png")
+    _check_png(path)
+
+
+def test_plot_spacetime_binary(run, tmp_path):
+    path = plots.plot_spacetime_binary(run, tmp_path / "sub" / "binary.png")
+    _check_png(path)
+
+
+def test_plot_delta_seg(run, tmp_path):
+    series = delta_seg_series(run)
+    path = plots.plot_delta_seg(series, tmp_path / "dseg.png", delta_seg_mixed=delta_seg_mixed(syn.N_SMALL, syn.N_SLICES))
+    _check_png(path)
+    _check_png(plots.plot_delta_seg(series, tmp_path / "dseg_nofloor.png"))
+
+
+def test_plot_phase_oscillation(runs_table, tmp_path):
+    table = phase_oscillation(runs_table)
+    path = plots.plot_phase_oscillation(table, tmp_path / "phase_osc.png")
+    _check_png(path)
+
+
+def test_plot_phase_bands(runs_table, tmp_path):
+    table = phase_bands(runs_table)
+    path = plots.plot_phase_bands(table, tmp_path / "phase_bands.png")
+    _check_png(path)
+
+
+def test_phase_plot_with_missing_cell(runs_table, tmp_path):
+    """A (length, contrast) combination without runs leaves an empty cell, not an error."""
+    table = phase_oscillation(runs_table.iloc[3:])
+    _check_png(plots.plot_phase_oscillation(table, tmp_path / "gap.png"))
+    assert np.isfinite(table["fraction_oscillating"]).all()
