@@ -26,14 +26,28 @@ def _fail(msg: str, code: int) -> int:
     return code
 
 
+def _slurm_threads() -> int | None:
+    """Inside a SLURM job the thread count follows the job's CPU allocation."""
+    import os
+
+    value = os.environ.get("SLURM_CPUS_PER_TASK")
+    if not value:
+        return None
+    try:
+        return max(1, int(value))
+    except ValueError:
+        raise ValueError(f"SLURM_CPUS_PER_TASK = {value!r} is not an integer") from None
+
+
 def cmd_run(args) -> int:
     from .params import RunConfig
     from .runner import simulate
     from .store import write_netcdf
 
     cfg = RunConfig.from_yaml(args.config)
-    if args.threads is not None:
-        cfg = cfg.replace(threads=args.threads)
+    threads = args.threads if args.threads is not None else _slurm_threads()
+    if threads is not None:
+        cfg = cfg.replace(threads=threads)
     out = Path(args.output)
     if out.suffix != ".nc":
         raise ValueError(f"-o {out}: the output must be a netCDF file ending in .nc")
@@ -102,7 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run one simulation from a YAML config and write its netCDF file")
     r.add_argument("config", help="YAML run configuration (keys: see docs/config.md)")
     r.add_argument("-o", "--output", required=True, help="output netCDF file (.nc)")
-    r.add_argument("--threads", type=int, help="Numba threads (overrides the config)")
+    r.add_argument("--threads", type=int,
+                   help="Numba threads (overrides the config; default inside SLURM: SLURM_CPUS_PER_TASK)")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("collide", help="one binary or wall impact without gravity, against theory")
