@@ -71,7 +71,8 @@ class System:
         self.force_t = np.zeros((n, 3))  # friction force of the last step (N)
         self.vstar = self.vel.copy()  # friction predictors, see kernels/forces.py
         self.wstar = self.omega.copy()
-        self.ncont_prev = np.zeros(n)  # contacts per grain at the last step
+        # Gershgorin weight (contacts + 1)(1/m + R^2/I) of each grain at the last step (1/kg)
+        self.mobility = self.inv_mass + self.radius**2 * self.inv_inertia
         self.ft_wall = np.zeros((n, 2, 3))  # friction memory: cylinder, cap
         self._setup_grid()
         self._alloc(capacity=16)
@@ -100,9 +101,10 @@ class System:
     def _alloc(self, capacity):
         n = len(self.radius)
         nb = self.threads
-        self.nbr = np.zeros((n, capacity), dtype=np.int64)
-        self.n_nbr = np.zeros(n, dtype=np.int64)
-        self.ft_pair = np.zeros((n, capacity, 3))  # friction memory per list slot
+        self.nbr = np.zeros((n, capacity), dtype=np.int32)
+        self.n_nbr = np.zeros(n, dtype=np.int32)
+        # friction memory per list slot: the implicit solver's warm start (float32 is plenty)
+        self.ft_pair = np.zeros((n, capacity, 3), dtype=np.float32)
         self.old_nbr = np.zeros_like(self.nbr)
         self.old_n_nbr = np.zeros_like(self.n_nbr)
         self.old_ft = np.zeros_like(self.ft_pair)
@@ -131,7 +133,7 @@ class System:
         while left > 0:
             ov = _int.advance(
                 left, self.pos, self.vel, self.vstar, self.omega, self.wstar, self.radius,
-                self.inv_mass, self.inv_inertia, self.species, self.grain_id, self.ncont_prev,
+                self.inv_mass, self.inv_inertia, self.species, self.grain_id, self.mobility,
                 self.ncont, self.ft_wall, self.pos_at_build, self.nbr, self.n_nbr, self.ft_pair,
                 self.old_nbr, self.old_n_nbr, self.old_ft, self.block_start, self.grid_lo, self.cell_size, self.ncell, self.skin,
                 self.k0_over_r0, self.gamma0_over_r0sq, self.gamma_t, self.mu, self.dt,
@@ -141,6 +143,10 @@ class System:
                 self.block_bad, self.need_rebuild, self.status,
             )
             self.worst_overlap = max(self.worst_overlap, ov)
+            if self.status[3] % 2:  # the kernels swapped the list buffers
+                self.nbr, self.old_nbr = self.old_nbr, self.nbr
+                self.n_nbr, self.old_n_nbr = self.old_n_nbr, self.n_nbr
+                self.ft_pair, self.old_ft = self.old_ft, self.ft_pair
             done, code, info = int(self.status[0]), int(self.status[1]), int(self.status[2])
             self.steps += done
             self.time += done * self.dt

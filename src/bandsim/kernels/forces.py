@@ -21,11 +21,15 @@ from numba import njit, prange
 from .contact import friction_update, normal_damping, normal_force, normal_stiffness
 from .walls import cap_contact, cylinder_contact
 
+# fastmath "contract" lets LLVM fuse multiply-adds (~8 % faster here); rounding stays
+# deterministic for a given build, and NaN/inf semantics are untouched.
+FASTMATH = {"contract"}
+
 # ghost columns: normal force 0-2, tangential force 3-5, torque 6-8, contact count 9
 NGHOST = 10
 
 
-@njit(inline="always", cache=True)
+@njit(inline="always", cache=True, fastmath=FASTMATH)
 def _tangential(fn, nx, ny, nz, ux, uy, uz, ox, oy, oz, mu, gamma_t, dt, d_scale):
     """Friction force on the first body (N), given the relative surface velocity u (m/s) and the
     previous step's force o on it."""
@@ -35,10 +39,10 @@ def _tangential(fn, nx, ny, nz, ux, uy, uz, ox, oy, oz, mu, gamma_t, dt, d_scale
                            ox - on * nx, oy - on * ny, oz - on * nz, fn, mu, gamma_t, dt, d_scale)
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, fastmath=FASTMATH)
 def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species, mu, nbr, n_nbr,
                  block_start, k0_over_r0, gamma0_over_r0sq, gamma_t, dt, drum_radius,
-                 drum_length, omega_drum, gx, gy, gz, ft_pair, ft_wall, ncont_prev, ncont,
+                 drum_length, omega_drum, gx, gy, gz, ft_pair, ft_wall, mobility, ncont,
                  force_n, force_t, torque, ghost, ghost_hi, block_max_overlap, block_worst_grain):
     """Fill force_n (normal + gravity), force_t (friction), torque and the contact counts for
     every grain, and the friction memory ft_pair (per list slot) and ft_wall (cylinder, cap)."""
@@ -61,8 +65,7 @@ def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species,
             pxi, pyi, pzi = vstar[i, 0], vstar[i, 1], vstar[i, 2]
             oxi, oyi, ozi = wstar[i, 0], wstar[i, 1], wstar[i, 2]
             imi, iii, si = inv_mass[i], inv_inertia[i], species[i]
-            # Gershgorin weight of grain i: (contacts + 1) (1/m + R^2/I)
-            di = (ncont_prev[i] + 1.0) * (imi + ri * ri * iii)
+            di = mobility[i]  # Gershgorin weight of grain i: (contacts + 1) (1/m + R^2/I)
             nci = 0.0
             fnx = 0.0
             fny = 0.0
@@ -87,9 +90,10 @@ def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species,
                     ft_pair[i, k, 2] = 0.0
                     continue
                 r = math.sqrt(d2)
-                nx = dx / r
-                ny = dy / r
-                nz = dz / r
+                inv_r = 1.0 / r
+                nx = dx * inv_r
+                ny = dy * inv_r
+                nz = dz * inv_r
                 delta = rsum - r
                 reff = ri * rj / rsum
                 sep = (vxi - vel[j, 0]) * nx + (vyi - vel[j, 1]) * ny + (vzi - vel[j, 2]) * nz
@@ -106,7 +110,7 @@ def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species,
                 ux = pxi - vstar[j, 0] - (wy * nz - wz * ny)
                 uy = pyi - vstar[j, 1] - (wz * nx - wx * nz)
                 uz = pzi - vstar[j, 2] - (wx * ny - wy * nx)
-                d_scale = di + (ncont_prev[j] + 1.0) * (inv_mass[j] + rj * rj * inv_inertia[j])
+                d_scale = di + mobility[j]
                 Fx, Fy, Fz = _tangential(fn, nx, ny, nz, ux, uy, uz, ft_pair[i, k, 0],
                                          ft_pair[i, k, 1], ft_pair[i, k, 2], mu[si, species[j]],
                                          gamma_t, dt, d_scale)

@@ -12,13 +12,13 @@ import numpy as np
 from numba import njit, prange
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def cell_index(pos, lo, cell_size, ncell):
     """Linear cell index per grain, z slowest then y then x (ncell = (nx, ny, nz))."""
     n = pos.shape[0]
     out = np.empty(n, dtype=np.int64)
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    for i in range(n):
+    for i in prange(n):
         ix = min(max(int((pos[i, 0] - lo[0]) / cell_size), 0), nx - 1)
         iy = min(max(int((pos[i, 1] - lo[1]) / cell_size), 0), ny - 1)
         iz = min(max(int((pos[i, 2] - lo[2]) / cell_size), 0), nz - 1)
@@ -27,9 +27,27 @@ def cell_index(pos, lo, cell_size, ncell):
 
 
 @njit(cache=True)
-def sort_order(cells):
-    """Stable permutation that sorts grains by cell."""
-    return np.argsort(cells, kind="mergesort")
+def sort_order(cells, n_cells):
+    """Stable permutation that sorts grains by cell (a counting sort, O(N + cells))."""
+    start = np.zeros(n_cells + 1, dtype=np.int64)
+    for c in cells:
+        start[c + 1] += 1
+    for c in range(n_cells):
+        start[c + 1] += start[c]
+    order = np.empty(cells.size, dtype=np.int64)
+    for i in range(cells.size):
+        c = cells[i]
+        order[start[c]] = i
+        start[c] += 1
+    return order
+
+
+@njit(parallel=True, cache=True)
+def gather_rows(a, order):
+    """a[:] = a[order] for a 1-, 2- or 3-D array, in parallel."""
+    tmp = a.copy()
+    for i in prange(a.shape[0]):
+        a[i] = tmp[order[i]]
 
 
 @njit(cache=True)

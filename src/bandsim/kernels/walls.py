@@ -13,15 +13,20 @@ from numba import njit
 
 @njit(inline="always", cache=True)
 def cylinder_contact(x, y, radius, drum_radius, omega):
-    rho = math.sqrt(x * x + y * y)
+    rho2 = x * x + y * y
+    inner = drum_radius - radius
+    if rho2 <= inner * inner:  # far from the wall: skip the square root
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    rho = math.sqrt(rho2)
     delta = rho + radius - drum_radius
     if delta <= 0.0 or rho == 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    nx = -x / rho
-    ny = -y / rho
+    inv = 1.0 / rho
+    nx = -x * inv
+    ny = -y * inv
     # contact point on the wall: (x, y) * R_d / rho; wall velocity omega z x p
-    px = x * drum_radius / rho
-    py = y * drum_radius / rho
+    px = x * drum_radius * inv
+    py = y * drum_radius * inv
     return delta, nx, ny, 0.0, -omega * py, omega * px
 
 
