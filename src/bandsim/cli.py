@@ -2,7 +2,8 @@
 
 Exit statuses: 0 success; 2 invalid input (config, arguments); 3 the simulation became
 unphysical (NaN, grain out of the drum, overlap beyond bound); 4 the bed did not settle;
-75 interrupted by SIGTERM/SIGINT after writing a checkpoint (resume by running again).
+5 a checkpoint could not be written or belongs to another config; 75 interrupted by
+SIGTERM/SIGINT after writing a checkpoint (run the same command again to resume).
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ from pathlib import Path
 EXIT_INPUT = 2
 EXIT_UNPHYSICAL = 3
 EXIT_FILL = 4
+EXIT_CHECKPOINT = 5
+EXIT_INTERRUPTED = 75  # EX_TEMPFAIL: rerun to resume
 
 
 def _print_json(obj) -> None:
@@ -39,6 +42,36 @@ def _slurm_threads() -> int | None:
         raise ValueError(f"SLURM_CPUS_PER_TASK = {value!r} is not an integer") from None
 
 
+class _StopFlag:
+    """Turns SIGTERM / SIGINT into a polite request: the run checkpoints and exits 75."""
+
+    def __init__(self):
+        self.reason = None
+
+    def __call__(self):
+        return self.reason
+
+    def _handler(self, signum, frame):
+        import signal
+
+        self.reason = f"interrupted by {signal.Signals(signum).name}"
+
+    def installed(self):
+        import contextlib
+        import signal
+
+        @contextlib.contextmanager
+        def cm():
+            old = {s: signal.signal(s, self._handler) for s in (signal.SIGTERM, signal.SIGINT)}
+            try:
+                yield self
+            finally:
+                for s, h in old.items():
+                    signal.signal(s, h)
+
+        return cm()
+
+
 def cmd_run(args) -> int:
     from .params import RunConfig
     from .runner import simulate
@@ -51,8 +84,18 @@ def cmd_run(args) -> int:
     out = Path(args.output)
     if out.suffix != ".nc":
         raise ValueError(f"-o {out}: the output must be a netCDF file ending in .nc")
-    ds = simulate(cfg)
+    ckdir = Path(args.checkpoint_dir) if args.checkpoint_dir else out.with_name(out.name + ".checkpoint")
+    stop = _StopFlag()
+    with stop.installed():
+        ds = simulate(cfg, checkpoint_dir=ckdir, fresh=args.fresh, should_stop=stop)
     write_netcdf(ds, out)
+    from .checkpoint import clear
+
+    clear(ckdir)
+    try:
+        ckdir.rmdir()
+    except OSError:
+        pass
     print(f"wrote {out}: {ds.attrs['n_small']} small + {ds.attrs['n_large']} large grains, "
           f"{float(ds.rotation[-1]):.2f} revolutions, {ds.attrs['particle_steps_per_s']:.3g} particle-steps/s",
           file=sys.stderr)
@@ -116,6 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run one simulation from a YAML config and write its netCDF file")
     r.add_argument("config", help="YAML run configuration (keys: see docs/config.md)")
     r.add_argument("-o", "--output", required=True, help="output netCDF file (.nc)")
+    r.add_argument("--checkpoint-dir", help="where checkpoints go (default: OUTPUT.checkpoint/ beside the "
+                   "output); a checkpoint there is resumed")
+    r.add_argument("--fresh", action="store_true", help="discard any checkpoint and start over")
     r.add_argument("--threads", type=int,
                    help="Numba threads (overrides the config; default inside SLURM: SLURM_CPUS_PER_TASK)")
     r.set_defaults(func=cmd_run)
@@ -147,8 +193,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from .checkpoint import CheckpointError
     from .fill import FillError
     from .params import ConfigError
+    from .runner import Interrupted
     from .system import SimulationError
 
     args = build_parser().parse_args(argv)
@@ -160,6 +208,11 @@ def main(argv=None) -> int:
         return _fail(f"simulation stopped: {exc}; no output was written", EXIT_UNPHYSICAL)
     except FillError as exc:
         return _fail(f"filling failed: {exc}; no output was written", EXIT_FILL)
+    except CheckpointError as exc:
+        return _fail(f"{exc}; no output was written", EXIT_CHECKPOINT)
+    except Interrupted as exc:
+        print(f"bandsim: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

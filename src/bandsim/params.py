@@ -161,9 +161,11 @@ class RunConfig:
         return d
 
     def config_hash(self) -> str:
-        """SHA-256 of the resolved physics + run parameters (threads excluded: it changes no physics
-        contract, but it is recorded separately; checkpoint compatibility checks it too)."""
-        return hashlib.sha256(json.dumps(self.resolved(), sort_keys=True).encode()).hexdigest()
+        """SHA-256 of every resolved parameter that changes the result's bits (threads included;
+        the checkpoint cadence excluded): a checkpoint resumes only the run it came from."""
+        d = self.resolved()
+        d.pop("checkpoint_every_rev")
+        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
     # ---- validation -----------------------------------------------------------------------
     def validate(self) -> None:

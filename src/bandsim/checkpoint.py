@@ -1,0 +1,135 @@
+"""Checkpoints: the full state of a run, written atomically with a checksum, for exact resume.
+
+A checkpoint file is an ``.npz`` archive followed by a 64-byte trailer ``BANDSIM-CKPT1`` + the
+SHA-256 of the archive, so truncation or corruption is detected on load. Writing goes to a
+temporary file in the same folder, is fsync'ed, then renamed; the previous checkpoint is kept as
+``state.prev.npz`` and used when the newest one is damaged.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+MAGIC = b"BANDSIM-CKPT1\n"
+LATEST = "state.npz"
+PREVIOUS = "state.prev.npz"
+
+# every array of System that the next step reads (work arrays are recomputed each step)
+STATE_ARRAYS = ("pos", "vel", "omega", "vstar", "wstar", "radius", "inv_mass", "inv_inertia",
+                "species", "grain_id", "mobility", "ft_wall", "pos_at_build", "nbr", "n_nbr",
+                "ft_pair", "need_rebuild")
+STATE_SCALARS = ("time", "steps", "worst_overlap", "omega_drum")
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint that cannot be used or written; the message says what to do."""
+
+
+def _write_bytes(path: Path, data: bytes) -> None:
+    with open(path, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def save(directory, system, extra: dict, config_hash: str) -> Path:
+    """Write the system's state plus ``extra`` (JSON-able dict and arrays) atomically."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    arrays = {f"state_{k}": getattr(system, k) for k in STATE_ARRAYS}
+    meta = {k: getattr(system, k) for k in STATE_SCALARS}
+    meta.update(config_hash=config_hash, capacity=int(system.nbr.shape[1]))
+    for k, v in extra.items():
+        if isinstance(v, np.ndarray):
+            arrays[f"extra_{k}"] = v
+        else:
+            meta[k] = v
+    arrays["meta"] = np.frombuffer(json.dumps(meta, default=float).encode(), dtype=np.uint8)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    payload = buf.getvalue()
+    data = payload + MAGIC + hashlib.sha256(payload).hexdigest().encode() + b"\n"
+    tmp = directory / f".{LATEST}.tmp"
+    latest, previous = directory / LATEST, directory / PREVIOUS
+    try:
+        _write_bytes(tmp, data)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        kept = f"; the last good checkpoint {latest} is intact" if latest.exists() else ""
+        raise CheckpointError(f"could not write a checkpoint in {directory}: {exc.strerror or exc}{kept}") from exc
+    if latest.exists():
+        os.replace(latest, previous)
+    os.replace(tmp, latest)
+    try:
+        dfd = os.open(directory, os.O_RDONLY)
+        os.fsync(dfd)
+        os.close(dfd)
+    except OSError:
+        pass
+    return latest
+
+
+def _read(path: Path) -> dict:
+    data = path.read_bytes()
+    cut = data.rfind(MAGIC)
+    if cut < 0 or len(data) - cut != len(MAGIC) + 65:
+        raise CheckpointError(f"{path} is truncated or not a bandsim checkpoint")
+    payload, digest = data[:cut], data[cut + len(MAGIC):-1].decode()
+    if hashlib.sha256(payload).hexdigest() != digest:
+        raise CheckpointError(f"{path} is corrupted (checksum mismatch)")
+    with np.load(io.BytesIO(payload)) as z:
+        out = {k: z[k] for k in z.files}
+    out["meta"] = json.loads(out["meta"].tobytes().decode())
+    return out
+
+
+def load(directory, config_hash: str, warn=print) -> dict | None:
+    """The newest usable checkpoint in ``directory`` (None if there is none).
+
+    A damaged newest file is reported through ``warn`` and the previous one is tried. A checkpoint
+    of another configuration raises CheckpointError (resume it with its own config, or --fresh)."""
+    directory = Path(directory)
+    for name in (LATEST, PREVIOUS):
+        path = directory / name
+        if not path.exists():
+            continue
+        try:
+            ck = _read(path)
+        except CheckpointError as exc:
+            warn(f"bandsim: warning: {exc}; trying the previous checkpoint")
+            continue
+        if ck["meta"]["config_hash"] != config_hash:
+            raise CheckpointError(
+                f"the checkpoint {path} belongs to a different configuration (config hash "
+                f"{ck['meta']['config_hash'][:12]} != {config_hash[:12]}); run with --fresh to discard "
+                f"it, or use the config it was written with")
+        ck["path"] = str(path)
+        return ck
+    return None
+
+
+def restore(system, ck: dict) -> None:
+    """Put a checkpoint's state into a System built from the same config."""
+    cap = ck["meta"]["capacity"]
+    if system.nbr.shape[1] != cap:
+        system._alloc(cap)
+    for k in STATE_ARRAYS:
+        arr = getattr(system, k)
+        src = ck[f"state_{k}"]
+        if arr.shape != src.shape:
+            raise CheckpointError(f"checkpoint array {k} has shape {src.shape}, expected {arr.shape}")
+        arr[...] = src
+    for k in STATE_SCALARS:
+        setattr(system, k, type(getattr(system, k))(ck["meta"][k]))
+
+
+def clear(directory) -> None:
+    directory = Path(directory)
+    for name in (LATEST, PREVIOUS, f".{LATEST}.tmp"):
+        (directory / name).unlink(missing_ok=True)

@@ -1,0 +1,191 @@
+"""Checkpoints and exact resume: kills, SIGTERM, full disks, damaged or foreign checkpoints."""
+
+import errno
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from bandsim import checkpoint
+from bandsim.cli import main
+from bandsim.params import ConfigError, RunConfig
+
+RUN = dict(n_grains=400, drum_length=0.05, revolutions=3.0, sample_every_rev=0.05,
+           checkpoint_every_rev=0.25, seed=11)
+DATA = ("cs", "cl", "kinetic_energy", "radial_segregation", "time", "rotation")
+
+
+def _write_cfg(path, **changes):
+    path.write_text(yaml.safe_dump({**RUN, **changes}))
+    return path
+
+
+def _run(cfg, out, *extra, wait=True):
+    cmd = [sys.executable, "-m", "bandsim.cli", "run", str(cfg), "-o", str(out), *extra]
+    if wait:
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _same_data(a, b):
+    with xr.open_dataset(a) as x, xr.open_dataset(b) as y:
+        for name in DATA:
+            np.testing.assert_array_equal(x[name].values, y[name].values)
+        assert x.attrs["config_json"] == y.attrs["config_json"]
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ref")
+    cfg = _write_cfg(d / "run.yaml")
+    r = _run(cfg, d / "ref.nc")
+    assert r.returncode == 0, r.stderr
+    assert not (d / "ref.nc.checkpoint").exists()  # cleaned up after success
+    return d / "ref.nc"
+
+
+def _wait_for_checkpoint(ckdir, proc, timeout=300):
+    t0 = time.time()
+    while not (ckdir / checkpoint.LATEST).exists():
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.time() - t0 < timeout
+        time.sleep(0.05)
+
+
+def test_sigkill_at_random_point_then_resume_is_identical(tmp_path, reference):
+    cfg = _write_cfg(tmp_path / "run.yaml")
+    out = tmp_path / "out.nc"
+    proc = _run(cfg, out, wait=False)
+    _wait_for_checkpoint(tmp_path / "out.nc.checkpoint", proc)
+    time.sleep(random.Random().uniform(0.0, 2.0))  # somewhere after the first checkpoint
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=60)
+    assert not out.exists()
+    r = _run(cfg, out)
+    assert r.returncode == 0, r.stderr
+    _same_data(out, reference)
+
+
+def test_sigterm_checkpoints_exits_75_and_resumes_identically(tmp_path, reference):
+    cfg = _write_cfg(tmp_path / "run.yaml")
+    out = tmp_path / "out.nc"
+    ckdir = tmp_path / "out.nc.checkpoint"
+    proc = _run(cfg, out, wait=False)
+    _wait_for_checkpoint(ckdir, proc)
+    before = (ckdir / checkpoint.LATEST).stat().st_mtime_ns
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 75, err
+    assert "interrupted by SIGTERM" in err and "run the same command again to resume" in err
+    assert (ckdir / checkpoint.LATEST).stat().st_mtime_ns > before  # written at the signal
+    assert not out.exists()
+    r = _run(cfg, out)
+    assert r.returncode == 0, r.stderr
+    assert "resuming from" in r.stderr
+    _same_data(out, reference)
+
+
+def test_full_disk_keeps_last_checkpoint_and_writes_no_output(tmp_path, monkeypatch, capsys):
+    cfg = _write_cfg(tmp_path / "run.yaml")
+    out = tmp_path / "out.nc"
+    calls = {"n": 0}
+    real = checkpoint._write_bytes
+
+    def flaky(path, data):
+        calls["n"] += 1
+        if calls["n"] >= 3:  # the third checkpoint finds the disk full
+            with open(path, "wb") as fh:
+                fh.write(data[: len(data) // 3])
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        real(path, data)
+
+    monkeypatch.setattr(checkpoint, "_write_bytes", flaky)
+    assert main(["run", str(cfg), "-o", str(out)]) == 5
+    err = capsys.readouterr().err
+    assert "No space left on device" in err and "is intact" in err
+    assert not out.exists()
+    ckdir = tmp_path / "out.nc.checkpoint"
+    assert sorted(p.name for p in ckdir.iterdir()) == [checkpoint.LATEST, checkpoint.PREVIOUS]
+    ck = checkpoint.load(ckdir, RunConfig.from_dict(RUN).config_hash())
+    assert ck["meta"]["steps"] > 0  # the last good one loads
+
+
+def _interrupted_run(tmp_path, cfg_path):
+    """Leave a run with two checkpoints (latest and previous) in its directory."""
+    out = tmp_path / "out.nc"
+    proc = _run(cfg_path, out, wait=False)
+    ckdir = tmp_path / "out.nc.checkpoint"
+    t0 = time.time()
+    while not (ckdir / checkpoint.PREVIOUS).exists():
+        assert proc.poll() is None and time.time() - t0 < 300
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=120)
+    return out, ckdir
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip"])
+def test_damaged_checkpoint_is_reported_and_previous_used(tmp_path, reference, damage):
+    cfg = _write_cfg(tmp_path / "run.yaml")
+    out, ckdir = _interrupted_run(tmp_path, cfg)
+    latest = ckdir / checkpoint.LATEST
+    data = bytearray(latest.read_bytes())
+    if damage == "truncate":
+        latest.write_bytes(bytes(data[: len(data) // 2]))
+    else:
+        data[len(data) // 2] ^= 0xFF
+        latest.write_bytes(bytes(data))
+    r = _run(cfg, out)
+    assert r.returncode == 0, r.stderr
+    assert ("truncated" in r.stderr) if damage == "truncate" else ("checksum" in r.stderr)
+    assert "trying the previous checkpoint" in r.stderr
+    _same_data(out, reference)
+
+
+def test_checkpoint_of_another_config_is_refused_unless_fresh(tmp_path, reference):
+    cfg = _write_cfg(tmp_path / "run.yaml")
+    out, ckdir = _interrupted_run(tmp_path, cfg)
+    other = _write_cfg(tmp_path / "run.yaml", mu_ss=0.3)
+    r = _run(other, out)
+    assert r.returncode == 5
+    assert "different configuration" in r.stderr and "--fresh" in r.stderr
+    assert not out.exists()
+    r = _run(_write_cfg(tmp_path / "run.yaml"), out, "--fresh")
+    assert r.returncode == 0, r.stderr
+    assert "resuming" not in r.stderr
+    _same_data(out, reference)
+
+
+# ---- config fuzzing ------------------------------------------------------------------------
+VALID = dict(n_grains=500, drum_length=0.05, revolutions=1.0, mu_ss=0.3, seed=2)
+KEYS = sorted(RunConfig.__dataclass_fields__) + ["drum_lenght", "mu", ""]
+VALUES = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
+                   st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=5),
+                   st.lists(st.integers(), max_size=2), st.dictionaries(st.text(max_size=2), st.integers(), max_size=1))
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.dictionaries(st.sampled_from(KEYS), VALUES, max_size=4), st.lists(st.sampled_from(sorted(VALID)), max_size=2))
+def test_mutated_configs_validate_cleanly(changes, removed):
+    data = {k: v for k, v in VALID.items() if k not in removed}
+    data.update(changes)
+    try:
+        cfg = RunConfig.from_dict(data)
+    except ConfigError as exc:
+        msg = str(exc)
+        assert msg and "Traceback" not in msg
+        return
+    # a config that validates must give finite derived constants
+    assert cfg.dt > 0 and np.isfinite(cfg.dt)
+    assert cfg.n_small >= 1 and cfg.n_large >= 1
+    assert all(np.isfinite(p["e"]) for p in cfg.pair_table().values())
