@@ -1,0 +1,36 @@
+# bandsim: one command for each job. Each installs what it needs first (into .venv).
+#   make study       the default study (config/sweep.yaml) -> results/
+#   make test        the default test suite (< 10 min on 2 cores)
+#   make test-slurm  the cluster test: starts a local one-node SLURM, runs the smoke study through it
+#   make test-slow   the slow tests
+#   make bench       the throughput table (benchmarks/throughput.py)
+VENV ?= .venv
+BIN := $(VENV)/bin
+
+.PHONY: install study test test-slurm test-slow bench accuracy
+
+install: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml
+	python3 -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test,workflow]'
+	touch $@
+
+study: install
+	$(BIN)/snakemake --cores 2
+
+accuracy: install
+	$(BIN)/snakemake --cores 2 accuracy
+
+test: install
+	$(BIN)/pytest
+
+test-slurm: install
+	$(BIN)/pytest -m slurm
+
+test-slow: install
+	$(BIN)/pytest -m slow
+
+bench: install
+	$(BIN)/python benchmarks/throughput.py
