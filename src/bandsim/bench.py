@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -11,7 +12,7 @@ from .runner import prepare
 
 def drum_length_for(n_grains: int, base: RunConfig) -> float:
     """Drum length (m) whose fill_fraction share, at packing_fraction, holds n_grains."""
-    probe = base.replace(n_grains=n_grains)
+    probe = dataclasses.replace(base, n_grains=n_grains)  # counts only: not validated
     solid = probe.n_small * probe.grain_volume_small + probe.n_large * probe.grain_volume_large
     return solid / (base.fill_fraction * base.packing_fraction * math.pi * base.R_d**2)
 

@@ -97,11 +97,13 @@ def rain(cfg: RunConfig, rng: np.random.Generator):
         tries = 0
         while placed < target:
             tries += 1
-            if tries > 400:
-                raise FillError(
-                    f"could not place {n} grains at random in the lower drum (placed {placed}); "
-                    "lower n_grains or fill_fraction"
-                )
+            if tries % 50 == 0:  # near saturation: let the gas extend a little higher
+                if y_top >= r_region:
+                    raise FillError(
+                        f"could not place {n} grains at random in the drum (placed {placed}); "
+                        "lower n_grains or fill_fraction"
+                    )
+                y_top = min(r_region, y_top + cfg.R_L)
             m = 2 * (target - placed) + 64
             cands = np.column_stack([
                 rng.uniform(-r_region, r_region, m),

@@ -43,6 +43,7 @@ _RANGES: dict[str, tuple] = {
     "k0": (0.0, None, False, True),
     "gamma0": (0.0, None, True, True),
     "gamma_t": (0.0, None, True, True),
+    "stiffness_scale": (0.01, 100.0, True, True),
     "mu_ss": (0.0, 10.0, True, True),
     "mu_ll": (0.0, 10.0, True, True),
     "mu_sl": (0.0, 10.0, True, True),
@@ -88,6 +89,9 @@ class RunConfig:
     k0: float = 400.0  # k0 (N/m)
     gamma0: float = 0.012  # gamma0 (kg/s)
     gamma_t: float = 6.0  # tangential regularisation (kg/s)
+    # shortcut (off = 1): k0 -> s k0 and gamma0 -> sqrt(s) gamma0, which keeps every restitution
+    # coefficient and scales the collision time (hence dt) by 1/sqrt(s); see docs/accuracy.md
+    stiffness_scale: float = 1.0
     mu_ss: float = 0.5
     mu_ll: float = 0.5
     mu_sl: float | None = None  # None -> (mu_ss + mu_ll)/2
@@ -281,6 +285,16 @@ class RunConfig:
         return solid / self.packing_fraction
 
     @property
+    def k0_eff(self) -> float:
+        """k0 after the stiffness shortcut (N/m)."""
+        return self.k0 * self.stiffness_scale
+
+    @property
+    def gamma0_eff(self) -> float:
+        """gamma0 after the stiffness shortcut (kg/s): scaled by sqrt(s) so that e is unchanged."""
+        return self.gamma0 * math.sqrt(self.stiffness_scale)
+
+    @property
     def omega_drum(self) -> float:
         """Drum angular velocity (rad/s)."""
         return 2.0 * math.pi * self.rotation_rate
@@ -301,8 +315,8 @@ class RunConfig:
         for name, (ri, rj, mi, mj, mu) in pairs.items():
             reff = ri if rj == inf else ri * rj / (ri + rj)
             meff = mi if mj == inf else mi * mj / (mi + mj)
-            k = self.k0 * reff / self.r0
-            g = self.gamma0 * (reff / self.r0) ** 2
+            k = self.k0_eff * reff / self.r0
+            g = self.gamma0_eff * (reff / self.r0) ** 2
             out[name] = dict(
                 reff=reff, m_eff=meff, k=k, gamma=g, mu=mu, **spring_dashpot(k, g, meff)
             )

@@ -10,7 +10,7 @@ import numpy as np
 import xarray as xr
 
 from .fill import rain, settle
-from .observe import axial_counts, radial_segregation, slice_edges
+from .observe import axial_counts, radial_segregation, slice_edges, surface_angle
 from .params import RunConfig
 from .store import make_dataset
 from .system import System
@@ -84,7 +84,8 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
         checkpoint.restore(system, ck)
         for k in range(len(ck["extra_times"])):
             rows.append((ck["extra_times"][k], ck["extra_rotations"][k], ck["extra_cs"][k],
-                         ck["extra_cl"][k], ck["extra_ke"][k], ck["extra_radial"][k]))
+                         ck["extra_cl"][k], ck["extra_ke"][k], ck["extra_radial"][k],
+                         ck["extra_angle"][k]))
         previous_wall = ck["meta"]["rotation_wall_s"]
         print(f"bandsim: resuming from {ck['path']} at revolution "
               f"{system.time * cfg.rotation_rate:.2f}", file=sys.stderr)
@@ -96,12 +97,13 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
         species = system.species
         cs, cl = axial_counts(system.pos[:, 2], species, edges)
         rows.append((system.time, system.time * cfg.rotation_rate, cs, cl,
-                     system.kinetic_energy(), radial_segregation(system.pos, species)))
+                     system.kinetic_energy(), radial_segregation(system.pos, species),
+                     surface_angle(system.pos, system.radius, 2.0 * cfg.R_L)))
 
     def save(rot_wall):
-        t, rot, cs, cl, ke, rad = (np.array(c) for c in zip(*rows))
+        t, rot, cs, cl, ke, rad, ang = (np.array(c) for c in zip(*rows))
         return checkpoint.save(checkpoint_dir, system, dict(
-            times=t, rotations=rot, cs=cs, cl=cl, ke=ke, radial=rad,
+            times=t, rotations=rot, cs=cs, cl=cl, ke=ke, radial=rad, angle=ang,
             rotation_wall_s=previous_wall + rot_wall), chash)
 
     if not rows:
@@ -136,7 +138,7 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
     finally:
         bar.close()
     rot_wall = previous_wall + _time.perf_counter() - rot0
-    t, rot, cs, cl, ke, rad = zip(*rows)
+    t, rot, cs, cl, ke, rad, ang = zip(*rows)
     extra = dict(
         n_small=cfg.n_small, n_large=cfg.n_large, dt=cfg.dt, collision_time=cfg.collision_time,
         steps=system.steps, wall_time_s=_time.perf_counter() - wall0,
@@ -145,4 +147,4 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
         worst_overlap=system.worst_overlap, resumed=int(ck is not None),
     )
     return make_dataset(t, rot, 0.5 * (edges[1:] + edges[:-1]), np.array(cs), np.array(cl),
-                        ke, rad, cfg.resolved(), extra)
+                        ke, rad, ang, cfg.resolved(), extra)

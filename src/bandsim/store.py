@@ -15,8 +15,8 @@ from . import __version__
 SCHEMA_VERSION = 1
 
 
-def make_dataset(times, rotations, z_centres, cs, cl, kinetic_energy, radial, resolved: dict,
-                 extra_attrs: dict) -> xr.Dataset:
+def make_dataset(times, rotations, z_centres, cs, cl, kinetic_energy, radial, surface_angle,
+                 resolved: dict, extra_attrs: dict) -> xr.Dataset:
     """Assemble a run Dataset following docs/schema.md."""
     ds = xr.Dataset(
         data_vars=dict(
@@ -28,6 +28,8 @@ def make_dataset(times, rotations, z_centres, cs, cl, kinetic_energy, radial, re
                             {"units": "J", "long_name": "total kinetic energy"}),
             radial_segregation=("time", np.asarray(radial, dtype=np.float64),
                                 {"units": "1", "long_name": "radial segregation index 1 - <r>_S/<r>_L"}),
+            surface_angle=("time", np.asarray(surface_angle, dtype=np.float64),
+                           {"units": "degree", "long_name": "dynamic angle of repose of the free surface"}),
         ),
         coords=dict(
             time=("time", np.asarray(times, dtype=np.float64),

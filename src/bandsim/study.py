@@ -123,9 +123,18 @@ def validate_sweep(config: dict, schema_path=None) -> dict:
     config = json.loads(json.dumps(config))  # deep copy, plain types
     errors = sorted(_defaulting_validator(schema).iter_errors(config), key=lambda e: list(e.absolute_path))
     if errors:
-        lines = [f"{_json_path(e)}: {e.message}" for e in errors]
-        raise SweepError("invalid sweep config: " + "; ".join(lines))
+        raise SweepError("invalid sweep config: " + "; ".join(_describe(e) for e in errors))
     return config
+
+
+def _describe(error) -> str:
+    """``key: problem`` for one schema error; unknown keys get the list of allowed ones."""
+    text = f"{_json_path(error)}: {error.message}"
+    if error.validator == "additionalProperties" and isinstance(error.schema.get("properties"), dict):
+        text += " (allowed keys: " + ", ".join(error.schema["properties"]) + ")"
+        if list(error.absolute_path) == ["run"] and any(f"'{k}'" in error.message for k in SWEPT_KEYS):
+            text += "; drum_length, mu_ss and seed are set by drum_lengths, contrasts (x mu_ll) and seeds"
+    return text
 
 
 # ---- runs ------------------------------------------------------------------------------------

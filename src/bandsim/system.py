@@ -80,8 +80,8 @@ class System:
     @classmethod
     def from_config(cls, cfg: RunConfig, pos, radius, species, **overrides) -> "System":
         kw = dict(
-            drum_radius=cfg.R_d, drum_length=cfg.drum_length, k0=cfg.k0, r0=cfg.r0,
-            gamma0=cfg.gamma0, gamma_t=cfg.gamma_t, mu=cfg.mu_matrix(), dt=cfg.dt,
+            drum_radius=cfg.R_d, drum_length=cfg.drum_length, k0=cfg.k0_eff, r0=cfg.r0,
+            gamma0=cfg.gamma0_eff, gamma_t=cfg.gamma_t, mu=cfg.mu_matrix(), dt=cfg.dt,
             gravity=(0.0, -cfg.gravity, 0.0), skin=cfg.skin_m, max_overlap=cfg.max_overlap,
             threads=cfg.threads,
         )
