@@ -20,6 +20,8 @@ import itertools
 import json
 import math
 import os
+import shutil
+import socket
 import sys
 import traceback
 from dataclasses import dataclass
@@ -50,6 +52,7 @@ __all__ = [
     "job_threads",
     "engine_source_digest",
     "warm_numba_cache",
+    "checkpoint_dir_for",
     "run_simulation",
     "analyze_run",
     "runs_table",
@@ -258,10 +261,6 @@ class Study:
     def ids(self) -> list[str]:
         return list(self.runs)
 
-    def config_text(self, rid: str) -> str:
-        """The per-run config.yaml content (also the rule's rerun trigger)."""
-        return config_text(self.runs[rid].config)
-
     def estimate(self, rid: str) -> dict:
         """``estimate_resources`` of one run (cached)."""
         if rid not in self._estimates:
@@ -346,22 +345,35 @@ def warm_numba_cache(done_path, threads: int = 1) -> dict:
     return info
 
 
-def run_simulation(config_path, out_path, threads: int = 1) -> dict:
-    """Run one simulation from a per-run config.yaml and write its netCDF file atomically.
+def checkpoint_dir_for(config_path, out_path, threads: int = 1) -> Path:
+    """``cs.nc.checkpoint-<sha256(config.yaml, threads)[:12]>/`` beside the output: one per
+    configuration and thread count (the engine resumes only the exact run a checkpoint came from,
+    threads included), so that a changed run never meets an incompatible checkpoint."""
+    digest = hashlib.sha256(Path(config_path).read_bytes() + f"\nthreads={int(threads)}".encode()).hexdigest()[:12]
+    out = Path(out_path)
+    return out.with_name(f"{out.name}.checkpoint-{digest}")
 
-    Returns n_small, n_large, rotations (rev), wall_time_s, particle_steps_per_s. On any error no
-    file is left at ``out_path``."""
-    from .runner import simulate
-    from .store import write_netcdf
 
-    cfg = RunConfig.from_yaml(config_path).replace(threads=int(threads))
-    ds = simulate(cfg, progress=False)
-    write_netcdf(ds, out_path)
-    info = dict(n_small=int(ds.attrs["n_small"]), n_large=int(ds.attrs["n_large"]),
-                rotations=float(ds["rotation"].values[-1]), wall_time_s=float(ds.attrs["wall_time_s"]),
-                particle_steps_per_s=float(ds.attrs["particle_steps_per_s"]), threads=int(threads))
-    print(f"wrote {out_path}: " + json.dumps(info, sort_keys=True), flush=True)
-    return info
+def run_simulation(config_path, out_path, threads: int = 1) -> int:
+    """Run one simulation from a per-run config.yaml into a netCDF file; returns the exit status.
+
+    Runs ``bandsim run CONFIG -o OUT --threads N --checkpoint-dir DIR`` in this process (the
+    engine's CLI: the file is written atomically, nothing is left at ``out_path`` on failure; on
+    SIGTERM, e.g. a SLURM time limit, it writes a checkpoint and returns 75, and the next attempt
+    resumes from it). Checkpoint directories of other configurations are removed first. Exit
+    statuses: 0 done, 2 bad input, 3 unphysical, 4 the bed did not settle, 5 checkpoint error,
+    75 interrupted after a checkpoint."""
+    from .cli import main
+
+    out = Path(out_path)
+    ckdir = checkpoint_dir_for(config_path, out, threads)
+    for stale in out.parent.glob(f"{out.name}.checkpoint*"):
+        if stale != ckdir and stale.is_dir():
+            shutil.rmtree(stale)
+    args = ["run", str(config_path), "-o", str(out), "--threads", str(int(threads)), "--checkpoint-dir", str(ckdir)]
+    print(f"host {socket.gethostname()}, SLURM_JOB_ID {os.environ.get('SLURM_JOB_ID', 'none')}, "
+          f"threads {int(threads)}\nbandsim " + " ".join(args), flush=True)
+    return main(args)
 
 
 # ---- analysis of one run -----------------------------------------------------------------------

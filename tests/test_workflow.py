@@ -1,0 +1,356 @@
+"""The Snakemake study (Snakefile, config/, workflow/, profiles/), run in temporary copies.
+
+1. the smoke study (config/smoke.yaml) runs end to end and every summary file, table and figure
+   is there and well formed; the HTML report has every figure with its caption;
+2. a dry run of the default study (config/sweep.yaml) lists one simulate job per run;
+3. bad sweep files are refused before any job, with a message naming the key;
+4. adding a seed reruns only the new simulations, changing a physics key reruns them all,
+   changing threads or resources reruns nothing (dry runs on the finished smoke study);
+5. dry runs through the SLURM profiles parse them (partition and estimated resources show);
+6. a run that fails leaves no output, and with --keep-going the other runs go on.
+
+Every snakemake call has a hard timeout; its whole process group is killed on expiry. Note: on a
+machine where SLURM's commands are installed but slurmctld is down, every snakemake start costs
+~10 s (the SLURM executor plugin runs `scontrol show config` with a 10 s timeout when it is
+imported), so the independent dry runs below are started concurrently.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("snakemake")
+
+from bandsim import study  # noqa: E402
+from bandsim.params import RunConfig  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+SNAKEMAKE = Path(sys.executable).with_name("snakemake")
+WORKFLOW_PARTS = ("Snakefile", "config", "workflow", "profiles")
+SMOKE_TIMEOUT_S = 420  # the smoke study takes ~1.5 min here; a hang must fail, not wait
+SMOKE_CORES = os.environ.get("BANDSIM_SMOKE_CORES", "2")  # 1 on a machine that is busy
+DRY_TIMEOUT_S = 120
+
+METRIC_KEYS = {
+    "rotations", "n_samples", "n_slices", "delta_seg", "delta_seg_left", "delta_seg_right",
+    "delta_seg_mixed", "n_s_bands", "n_l_bands", "wall_bands", "band_min_width", "oscillating",
+    "oscillation_period_rotations", "oscillation_strength", "oscillation_threshold",
+    "radial_segregation", "drum_length", "rotation_rate", "n_small", "n_large", "seed", "mu_ss",
+    "mu_ll", "contrast", "params", "analysis", "run_id", "sweep", "wall_time_s",
+    "particle_steps_per_s", "steps", "dt", "threads",
+}
+PHASE_OSC_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs", "n_oscillating",
+                     "fraction_oscillating", "median_period_rotations"]
+PHASE_BAND_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs"] + [
+    f"n_{s}_bands_{q}" for s in ("s", "l") for q in ("median", "min", "max")]
+RUN_FIGURES = ("spacetime.png", "binary.png", "delta_seg.png")
+
+
+# ---- helpers -----------------------------------------------------------------------------------
+def copy_workflow(dst: Path) -> Path:
+    """Copy Snakefile, config/, workflow/ and profiles/ into ``dst`` (no results/, no .snakemake/)."""
+    dst.mkdir(parents=True, exist_ok=True)
+    for name in WORKFLOW_PARTS:
+        src = REPO / name
+        if src.is_dir():
+            shutil.copytree(src, dst / name, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            shutil.copy2(src, dst / name)
+    return dst
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env.pop("NUMBA_CACHE_DIR", None)  # each copy compiles into its own results/.numba_cache
+    env.pop("SLURM_CPUS_PER_TASK", None)
+    return env
+
+
+def start(args, cwd) -> subprocess.Popen:
+    """Start snakemake in its own process group (so that a timeout can kill all of it)."""
+    return subprocess.Popen([str(SNAKEMAKE), *args], cwd=cwd, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+
+
+def finish(proc: subprocess.Popen, timeout: float) -> tuple[int, str]:
+    """Wait for ``proc`` (hard timeout: the process group is killed and the test fails)."""
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, _ = proc.communicate()
+        pytest.fail(f"snakemake {proc.args[1:]} did not finish within {timeout} s:\n{out[-4000:]}")
+    return proc.returncode, out
+
+
+def snakemake(args, cwd, timeout=DRY_TIMEOUT_S) -> tuple[int, str]:
+    return finish(start(args, cwd), timeout)
+
+
+def run_all(calls: dict, cwd, timeout=DRY_TIMEOUT_S) -> dict:
+    """Run several snakemake calls concurrently: {name: args} -> {name: (rc, output)}."""
+    procs = {name: start(args, cwd) for name, args in calls.items()}
+    return {name: finish(proc, timeout) for name, proc in procs.items()}
+
+
+def job_counts(output: str) -> dict:
+    """Job counts from the 'Job stats' table of a snakemake run or dry run."""
+    counts = {}
+    for name, n in re.findall(r"^([a-z_]+)\s+(\d+)\s*$", output, flags=re.M):
+        counts.setdefault(name, int(n))
+    return counts
+
+
+def jobs_of(output: str, rule: str) -> set[str]:
+    """Run ids (wildcard ``run``) of the jobs of ``rule`` listed by a dry run."""
+    ids = set()
+    for block in re.split(r"\n(?=\[.*\d{4}\]\n)", output):
+        if re.search(rf"^(local)?rule {rule}:", block, flags=re.M):
+            ids.update(re.findall(r"wildcards: run=(\S+)", block))
+    return ids
+
+
+def write_yaml(data: dict, path: Path) -> Path:
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+# ---- 1. the smoke study --------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    """The smoke study, run once: (directory, Study, snakemake output)."""
+    root = copy_workflow(tmp_path_factory.mktemp("smoke"))
+    rc, out = snakemake(["--cores", SMOKE_CORES, "--configfile", "config/smoke.yaml"], root, SMOKE_TIMEOUT_S)
+    assert rc == 0, f"smoke study failed (rc {rc}):\n{out[-6000:]}"
+    return root, study.Study.from_file(root / "config" / "smoke.yaml", root / "workflow/schemas/sweep.schema.yaml"), out
+
+
+def test_smoke_study_outputs(smoke):
+    import matplotlib.image as mpimg
+    import pandas as pd
+
+    root, st, out = smoke
+    results = root / "results"
+    n = len(st.ids)
+    sweep = st.sweep
+    assert n == len(sweep["drum_lengths"]) * len(sweep["contrasts"]) * len(sweep["seeds"]) == 8
+
+    # the Numba cache was compiled once, before any simulation started
+    assert (results / ".numba_cache.done").is_file()
+    assert out.index("(Rule: numba_cache)") < out.index("rule simulate:")
+
+    runs = pd.read_csv(results / "summary" / "runs.csv")
+    assert list(runs.columns) == study.RUNS_COLUMNS
+    assert len(runs) == n and set(runs["run_id"]) == set(st.ids)
+    assert set(runs["drum_length"]) == set(sweep["drum_lengths"])
+    assert set(runs["contrast"]) == set(sweep["contrasts"]) and set(runs["seed"]) == set(sweep["seeds"])
+    assert np.allclose(runs["mu_ss"], runs["contrast"] * runs["mu_ll"])
+    assert (runs["n_grains"] == runs["n_small"] + runs["n_large"]).all() and (runs["n_grains"] > 200).all()
+    assert runs["rotations"].between(1.99, 2.01).all()
+    for col in ("delta_seg", "delta_seg_left", "delta_seg_right", "delta_seg_mixed"):
+        assert runs[col].between(0, 2).all(), col
+    assert (runs["wall_time_s"] > 0).all() and (runs["particle_steps_per_s"] > 0).all()
+    assert runs["oscillating"].isin([True, False]).all()
+    assert set(runs["wall_band_left"]) <= {"S", "L"} and set(runs["wall_band_right"]) <= {"S", "L"}
+
+    cells = len(sweep["drum_lengths"]) * len(sweep["contrasts"])
+    osc = pd.read_csv(results / "summary" / "phase_oscillation.csv")
+    bands = pd.read_csv(results / "summary" / "phase_bands.csv")
+    assert list(osc.columns) == PHASE_OSC_COLUMNS and list(bands.columns) == PHASE_BAND_COLUMNS
+    assert len(osc) == len(bands) == cells
+    assert (osc["n_seeds"] == len(sweep["seeds"])).all() and (bands["n_runs"] == len(sweep["seeds"])).all()
+
+    pngs = [results / "summary" / "phase_oscillation.png", results / "summary" / "phase_bands.png"]
+    for rid in st.ids:
+        run_dir = results / "runs" / rid
+        metrics = json.loads((run_dir / "metrics.json").read_text())
+        assert METRIC_KEYS <= set(metrics), METRIC_KEYS - set(metrics)
+        assert metrics["run_id"] == rid and metrics["sweep"] == st.runs[rid].swept()
+        series = pd.read_csv(run_dir / "delta_seg.csv")
+        assert list(series.columns) == ["rotation", "time_s", "delta_seg", "delta_seg_left", "delta_seg_right"]
+        assert len(series) == metrics["n_samples"]
+        cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
+        assert "threads" not in cfg and RunConfig.from_dict(cfg).to_dict()["seed"] == st.runs[rid].seed
+        assert (run_dir / "cs.nc").is_file() and not list(run_dir.glob("cs.nc.checkpoint*"))
+        assert (results / "logs" / "simulate" / f"{rid}.log").is_file()
+        assert (results / "benchmarks" / "simulate" / f"{rid}.tsv").is_file()
+        pngs += [run_dir / name for name in RUN_FIGURES]
+    for png in pngs:
+        image = mpimg.imread(png)
+        assert image.ndim == 3 and min(image.shape[:2]) > 200, png
+        assert image[..., :3].std() > 0.01, f"{png} is blank"
+
+
+def test_smoke_report_has_every_figure_with_caption(smoke):
+    root, st, _ = smoke
+    rc, out = snakemake(["--report", "results/report.html", "--configfile", "config/smoke.yaml"], root)
+    assert rc == 0, out[-4000:]
+    html = (root / "results" / "report.html").read_text()
+    for rid in st.ids:
+        for name in RUN_FIGURES:
+            assert f"results/runs/{rid}/{name}" in html, (rid, name)
+        for caption in ("Grey-scale space-time plot of run", "Binary space-time plot of run",
+                        "Segregation function of run"):
+            assert f"{caption} {rid}" in html, (caption, rid)
+    for name in ("phase_oscillation.png", "phase_bands.png", "runs.csv"):
+        assert f"results/summary/{name}" in html
+    assert "Oscillation phase diagram" in html and "Band-count phase diagram" in html
+
+
+# ---- 2. the default study -----------------------------------------------------------------------
+def test_default_study_dry_run_lists_every_run(tmp_path):
+    root = copy_workflow(tmp_path / "wf")
+    sweep = yaml.safe_load((root / "config" / "sweep.yaml").read_text())
+    expected = {study.run_id(length, c, s)
+                for length in sweep["drum_lengths"] for c in sweep["contrasts"] for s in sweep["seeds"]}
+    assert len(sweep["drum_lengths"]) >= 2 and len(sweep["seeds"]) >= 2
+    assert len(sweep["contrasts"]) >= 2 and 1.0 in sweep["contrasts"]
+    rc, out = snakemake(["-n"], root)
+    assert rc == 0, out[-4000:]
+    counts = job_counts(out)
+    assert counts["simulate"] == counts["analyze_run"] == counts["run_config"] == len(expected)
+    assert counts["numba_cache"] == counts["summarize"] == counts["phase_diagrams"] == 1
+    assert jobs_of(out, "simulate") == expected
+    assert not (root / "results").exists(), "a dry run must not create results/"
+
+
+# ---- 3. bad sweep files ---------------------------------------------------------------------------
+def _set(key, value):
+    return lambda c: c.__setitem__(key, value)
+
+
+def _set_run(key, value):
+    return lambda c: c["run"].__setitem__(key, value)
+
+
+BAD_SWEEPS = {  # case: (change to config/smoke.yaml, text the message must contain)
+    "unknown_key": (_set("colour", "red"), "'colour' was unexpected"),
+    "unknown_run_key": (_set_run("fill_fration", 0.3), "'fill_fration' was unexpected"),
+    "swept_key_in_run": (_set_run("seed", 3), "'seed' was unexpected"),
+    "wrong_type": (_set("seeds", [1, 2.5]), "seeds[1]: 2.5 is not of type 'integer'"),
+    "wrong_type_run": (_set_run("revolutions", "many"), "run.revolutions: 'many' is not of type 'number'"),
+    "empty_list": (_set("drum_lengths", []), "drum_lengths: [] should be non-empty"),
+    "contrast_out_of_range": (_set("contrasts", [0.0, 1.0]), "contrasts[0]: 0.0 is less than or equal to"),
+    "length_out_of_range": (_set("drum_lengths", [0.05, 12.0]), "drum_lengths[1]: 12.0 is greater than"),
+    "duplicate_value": (_set("contrasts", [0.5, 0.5]), "contrasts: [0.5, 0.5] has non-unique elements"),
+    "engine_range": (_set_run("drum_radius", 0.005), "drum_radius = 0.005 is too narrow"),
+}
+
+
+@pytest.fixture(scope="module")
+def bad_dry_runs(tmp_path_factory):
+    """Every bad sweep of BAD_SWEEPS dry-run at once in one copy: {case: (rc, output)}; and the root."""
+    root = copy_workflow(tmp_path_factory.mktemp("bad"))
+    base = yaml.safe_load((root / "config" / "smoke.yaml").read_text())
+    calls = {}
+    for case, (change, _) in BAD_SWEEPS.items():
+        data = copy.deepcopy(base)
+        change(data)
+        write_yaml(data, root / "config" / f"bad_{case}.yaml")
+        calls[case] = ["-n", "--configfile", f"config/bad_{case}.yaml"]
+    return root, run_all(calls, root)
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SWEEPS))
+def test_bad_sweep_is_refused_before_any_job(bad_dry_runs, case):
+    root, results = bad_dry_runs
+    rc, out = results[case]
+    assert rc != 0, out[-3000:]
+    assert BAD_SWEEPS[case][1] in out, out[-3000:]
+    assert "Job stats" not in out and "Building DAG" not in out
+    assert not (root / "results").exists()
+
+
+# ---- 4. what reruns ------------------------------------------------------------------------------
+def test_rerun_only_what_changed(smoke):
+    root, st, _ = smoke
+    base = yaml.safe_load((root / "config" / "smoke.yaml").read_text())
+    new_seed = max(base["seeds"]) + 1
+    plus_seed = copy.deepcopy(base)
+    plus_seed["seeds"].append(new_seed)
+    physics = copy.deepcopy(base)
+    physics["run"]["mu_sw"] = 0.4
+    runtime_only = copy.deepcopy(base)
+    runtime_only["run"]["threads"] = 2
+    runtime_only["resources"]["safety_factor"] = 3.0
+    calls = {"same": ["-n", "--configfile", "config/smoke.yaml"]}
+    for name, data in (("plus_seed", plus_seed), ("physics", physics), ("runtime_only", runtime_only)):
+        write_yaml(data, root / "config" / f"{name}.yaml")
+        calls[name] = ["-n", "--configfile", f"config/{name}.yaml"]
+    res = run_all(calls, root)
+    for name, (rc, out) in res.items():
+        assert rc == 0, (name, out[-3000:])
+
+    assert "Nothing to be done" in res["same"][1]
+    assert "Nothing to be done" in res["runtime_only"][1], res["runtime_only"][1][-3000:]
+
+    new_ids = {study.run_id(length, c, new_seed) for length in base["drum_lengths"] for c in base["contrasts"]}
+    out = res["plus_seed"][1]
+    assert jobs_of(out, "simulate") == new_ids
+    assert jobs_of(out, "analyze_run") == new_ids
+    assert job_counts(out)["summarize"] == 1 and "numba_cache" not in job_counts(out)
+
+    out = res["physics"][1]
+    assert jobs_of(out, "run_config") == set(st.ids)
+    assert jobs_of(out, "simulate") == set(st.ids)
+    assert job_counts(out)["simulate"] == len(st.ids)
+
+
+# ---- 5. SLURM profiles ---------------------------------------------------------------------------
+def test_slurm_profiles_dry_run(tmp_path):
+    root = copy_workflow(tmp_path / "wf")
+    st = study.Study.from_file(root / "config" / "sweep.yaml", root / "workflow/schemas/sweep.schema.yaml")
+    smoke = study.Study.from_file(root / "config" / "smoke.yaml", root / "workflow/schemas/sweep.schema.yaml")
+    res = run_all({"slurm": ["-n", "--profile", "profiles/slurm"],
+                   "local": ["-n", "--profile", "profiles/slurm-local", "--configfile", "config/smoke.yaml"]}, root)
+    for name, (rc, out) in res.items():
+        assert rc == 0, (name, out[-4000:])
+
+    for name, partition, s in (("slurm", "CHANGE_ME", st), ("local", "local", smoke)):
+        out = res[name][1]
+        assert f"Using profile profiles/{'slurm' if name == 'slurm' else 'slurm-local'}" in out
+        assert job_counts(out)["simulate"] == len(s.ids)
+        for block in re.split(r"\n(?=\[.*\d{4}\]\n)", out):
+            match = re.search(r"wildcards: run=(\S+)", block)
+            if not re.search(r"^rule simulate:", block, flags=re.M) or not match:
+                continue
+            est = s.estimate(match.group(1))
+            resources = re.search(r"resources: (.*)", block).group(1)
+            assert f"slurm_partition={partition}" in resources, resources
+            assert f"runtime={est['runtime_min']}" in resources and f"mem_mb={est['mem_mb']}" in resources
+    assert not (root / "results").exists()
+
+
+# ---- 6. a failing run -----------------------------------------------------------------------------
+def test_failed_run_leaves_no_output_and_the_rest_goes_on(smoke, tmp_path):
+    root, st, _ = smoke
+    work = tmp_path / "wf"
+    shutil.copytree(root, work, symlinks=True)  # keeps mtimes and .snakemake/ metadata
+    runs = work / "results" / "runs"
+    bad, new = st.ids[0], st.ids[-1]
+    cfg = yaml.safe_load((runs / bad / "config.yaml").read_text())
+    cfg["fill_fraction"] = 0.9  # out of range: `bandsim run` exits 2 before simulating
+    (runs / bad / "config.yaml").write_text(yaml.safe_dump(cfg))
+    shutil.rmtree(runs / new)  # a run still to do
+    rc, out = snakemake(["--cores", SMOKE_CORES, "--keep-going", "--configfile", "config/smoke.yaml"], work,
+                        SMOKE_TIMEOUT_S)
+    assert rc != 0, out[-4000:]
+    assert "Error in rule simulate" in out and f"results/runs/{bad}/cs.nc" in out
+    assert not (runs / bad / "cs.nc").exists() and not list((runs / bad).glob("*.nc*"))
+    log = (work / "results" / "logs" / "simulate" / f"{bad}.log").read_text()
+    assert "fill_fraction = 0.9 is out of range" in log
+    assert (runs / new / "metrics.json").is_file() and (runs / new / "spacetime.png").is_file()
+    summary = work / "results" / "summary" / "runs.csv"
+    assert summary.stat().st_mtime < (runs / new / "metrics.json").stat().st_mtime  # not rebuilt

@@ -1,0 +1,34 @@
+# Study-wide tables and phase diagrams (cheap: run on the submitting machine).
+
+
+rule summarize:
+    # One row per run: swept values, seed, grains, revolutions, every metric, wall time, throughput.
+    input:
+        expand("results/runs/{run}/metrics.json", run=RUNS),
+    output:
+        report("results/summary/runs.csv", caption="../report/runs.rst", category="Summary"),
+    log:
+        "results/logs/summarize.log",
+    localrule: True
+    script:
+        "../scripts/summarize.py"
+
+
+rule phase_diagrams:
+    # Over (drum length, contrast): fraction of seeds oscillating + median period; band counts.
+    input:
+        "results/summary/runs.csv",
+    output:
+        oscillation_csv=report("results/summary/phase_oscillation.csv",
+                               caption="../report/phase_oscillation_table.rst", category="Summary"),
+        oscillation_png=report("results/summary/phase_oscillation.png",
+                               caption="../report/phase_oscillation.rst", category="Summary"),
+        bands_csv=report("results/summary/phase_bands.csv",
+                         caption="../report/phase_bands_table.rst", category="Summary"),
+        bands_png=report("results/summary/phase_bands.png",
+                         caption="../report/phase_bands.rst", category="Summary"),
+    log:
+        "results/logs/phase_diagrams.log",
+    localrule: True
+    script:
+        "../scripts/phase_diagrams.py"

@@ -1,0 +1,13 @@
+"""Rule phase_diagrams: runs.csv -> phase tables and heat maps (bandsim.study.write_phase_diagrams)."""
+
+from bandsim import study
+
+out = snakemake.output  # noqa: F821 (snakemake is injected by the script directive)
+with study.log_to(snakemake.log[0]):  # noqa: F821
+    study.write_phase_diagrams(
+        snakemake.input[0],  # noqa: F821
+        oscillation_csv=out.oscillation_csv,
+        oscillation_png=out.oscillation_png,
+        bands_csv=out.bands_csv,
+        bands_png=out.bands_png,
+    )
