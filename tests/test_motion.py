@@ -67,7 +67,7 @@ def _lattice_gas(cfg, drum_radius, drum_length, speed, seed):
 
 def _total_energy(s):
     """Energy at the synchronised time n: v_n = v_{n+1/2} - dt F_n / 2m, x_n = x_{n+1} - dt v_{n+1/2}."""
-    v_n = s.vel - 0.5 * s.dt * (s.force_n + s.force_t) * s.inv_mass[:, None]
+    v_n = s.vel - 0.5 * s.dt * s.force * s.inv_mass[:, None]
     w_n = s.omega - 0.5 * s.dt * s.torque * s.inv_inertia[:, None]
     x = s.pos.copy()
     s.pos[:] = x - s.dt * s.vel

@@ -67,8 +67,7 @@ class System:
         self.steps = 0
         self.worst_overlap = 0.0
         # per-grain state carried between steps (reordered with the grains)
-        self.force_n = np.zeros((n, 3))  # normal + gravity force of the last step (N)
-        self.force_t = np.zeros((n, 3))  # friction force of the last step (N)
+        self.force = np.zeros((n, 3))  # total force of the last step (N)
         self.vstar = self.vel.copy()  # friction predictors, see kernels/forces.py
         self.wstar = self.omega.copy()
         # Gershgorin weight (contacts + 1)(1/m + R^2/I) of each grain at the last step (1/kg)
@@ -138,7 +137,7 @@ class System:
                 self.old_nbr, self.old_n_nbr, self.old_ft, self.block_start, self.grid_lo, self.cell_size, self.ncell, self.skin,
                 self.k0_over_r0, self.gamma0_over_r0sq, self.gamma_t, self.mu, self.dt,
                 self.drum_radius, self.drum_length, self.omega_drum, *self.gravity,
-                self.max_overlap, self.force_n, self.force_t, self.torque, self.ghost,
+                self.max_overlap, self.force, self.torque, self.ghost,
                 self.ghost_hi, self.block_max_overlap, self.block_worst_grain, self.block_disp,
                 self.block_bad, self.need_rebuild, self.status,
             )

@@ -25,8 +25,8 @@ from .walls import cap_contact, cylinder_contact
 # deterministic for a given build, and NaN/inf semantics are untouched.
 FASTMATH = {"contract"}
 
-# ghost columns: normal force 0-2, tangential force 3-5, torque 6-8, contact count 9
-NGHOST = 10
+# ghost columns: force 0-2, torque 3-5, contact count 6
+NGHOST = 7
 
 
 @njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -43,8 +43,8 @@ def _tangential(fn, nx, ny, nz, ux, uy, uz, ox, oy, oz, mu, gamma_t, dt, d_scale
 def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species, mu, nbr, n_nbr,
                  block_start, k0_over_r0, gamma0_over_r0sq, gamma_t, dt, drum_radius,
                  drum_length, omega_drum, gx, gy, gz, ft_pair, ft_wall, mobility, ncont,
-                 force_n, force_t, torque, ghost, ghost_hi, block_max_overlap, block_worst_grain):
-    """Fill force_n (normal + gravity), force_t (friction), torque and the contact counts for
+                 force, torque, ghost, ghost_hi, block_max_overlap, block_worst_grain):
+    """Fill force (contacts + gravity), torque and the contact counts for
     every grain, and the friction memory ft_pair (per list slot) and ft_wall (cylinder, cap)."""
     nblocks = block_start.size - 1
     for b in prange(nblocks):
@@ -55,8 +55,7 @@ def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species,
         worst_i = -1
         for i in range(lo, hi):
             for c in range(3):
-                force_n[i, c] = 0.0
-                force_t[i, c] = 0.0
+                force[i, c] = 0.0
                 torque[i, c] = 0.0
             ncont[i] = 0.0
         for i in range(lo, hi):
@@ -67,12 +66,9 @@ def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species,
             imi, iii, si = inv_mass[i], inv_inertia[i], species[i]
             di = mobility[i]  # Gershgorin weight of grain i: (contacts + 1) (1/m + R^2/I)
             nci = 0.0
-            fnx = 0.0
-            fny = 0.0
-            fnz = 0.0
-            ftx = 0.0
-            fty = 0.0
-            ftz = 0.0
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
             tx = 0.0
             ty = 0.0
             tz = 0.0
@@ -122,37 +118,31 @@ def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species,
                 cx = ny * Fz - nz * Fy
                 cy = nz * Fx - nx * Fz
                 cz = nx * Fy - ny * Fx
-                fnx += fn * nx
-                fny += fn * ny
-                fnz += fn * nz
-                ftx += Fx
-                fty += Fy
-                ftz += Fz
+                Fx += fn * nx  # from here on: the whole contact force on i
+                Fy += fn * ny
+                Fz += fn * nz
+                fx += Fx
+                fy += Fy
+                fz += Fz
                 tx -= ri * cx
                 ty -= ri * cy
                 tz -= ri * cz
                 if j < hi:
-                    force_n[j, 0] -= fn * nx
-                    force_n[j, 1] -= fn * ny
-                    force_n[j, 2] -= fn * nz
-                    force_t[j, 0] -= Fx
-                    force_t[j, 1] -= Fy
-                    force_t[j, 2] -= Fz
+                    force[j, 0] -= Fx
+                    force[j, 1] -= Fy
+                    force[j, 2] -= Fz
                     torque[j, 0] -= rj * cx
                     torque[j, 1] -= rj * cy
                     torque[j, 2] -= rj * cz
                     ncont[j] += 1.0
                 else:
-                    ghost[b, j, 0] -= fn * nx
-                    ghost[b, j, 1] -= fn * ny
-                    ghost[b, j, 2] -= fn * nz
-                    ghost[b, j, 3] -= Fx
-                    ghost[b, j, 4] -= Fy
-                    ghost[b, j, 5] -= Fz
-                    ghost[b, j, 6] -= rj * cx
-                    ghost[b, j, 7] -= rj * cy
-                    ghost[b, j, 8] -= rj * cz
-                    ghost[b, j, 9] += 1.0
+                    ghost[b, j, 0] -= Fx
+                    ghost[b, j, 1] -= Fy
+                    ghost[b, j, 2] -= Fz
+                    ghost[b, j, 3] -= rj * cx
+                    ghost[b, j, 4] -= rj * cy
+                    ghost[b, j, 5] -= rj * cz
+                    ghost[b, j, 6] += 1.0
                     if j + 1 > ghi:
                         ghi = j + 1
             # walls: Reff = R_i, m_eff = m_i
@@ -186,22 +176,16 @@ def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species,
                 ft_wall[i, wall, 0] = Fx
                 ft_wall[i, wall, 1] = Fy
                 ft_wall[i, wall, 2] = Fz
-                fnx += fn * nx
-                fny += fn * ny
-                fnz += fn * nz
-                ftx += Fx
-                fty += Fy
-                ftz += Fz
                 tx -= ri * (ny * Fz - nz * Fy)
                 ty -= ri * (nz * Fx - nx * Fz)
                 tz -= ri * (nx * Fy - ny * Fx)
+                fx += Fx + fn * nx
+                fy += Fy + fn * ny
+                fz += Fz + fn * nz
             m = 1.0 / imi
-            force_n[i, 0] += fnx + m * gx
-            force_n[i, 1] += fny + m * gy
-            force_n[i, 2] += fnz + m * gz
-            force_t[i, 0] += ftx
-            force_t[i, 1] += fty
-            force_t[i, 2] += ftz
+            force[i, 0] += fx + m * gx
+            force[i, 1] += fy + m * gy
+            force[i, 2] += fz + m * gz
             torque[i, 0] += tx
             torque[i, 1] += ty
             torque[i, 2] += tz
@@ -212,15 +196,14 @@ def contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species,
 
 
 @njit(cache=True)
-def add_ghosts(force_n, force_t, torque, ncont, ghost, ghost_hi, block_start):
+def add_ghosts(force, torque, ncont, ghost, ghost_hi, block_start):
     """Add each block's contributions to grains beyond it, in block order; zero what was used."""
     nblocks = block_start.size - 1
     for b in range(nblocks):
         for j in range(block_start[b + 1], ghost_hi[b]):
             for c in range(3):
-                force_n[j, c] += ghost[b, j, c]
-                force_t[j, c] += ghost[b, j, 3 + c]
-                torque[j, c] += ghost[b, j, 6 + c]
-            ncont[j] += ghost[b, j, 9]
+                force[j, c] += ghost[b, j, c]
+                torque[j, c] += ghost[b, j, 3 + c]
+            ncont[j] += ghost[b, j, 6]
             for c in range(NGHOST):
                 ghost[b, j, c] = 0.0

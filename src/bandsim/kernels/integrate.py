@@ -21,7 +21,7 @@ ERR_ESCAPED = 4
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
-def kick_drift(pos, vel, omega, vstar, wstar, force_n, force_t, torque, inv_mass, inv_inertia,
+def kick_drift(pos, vel, omega, vstar, wstar, force, torque, inv_mass, inv_inertia,
                radius, ncont, mobility, dt, pos_at_build, block_start, drum_radius, drum_length,
                block_disp, block_bad):
     """Kick and drift, and the friction predictors v* = v_{n+1/2} + dt F/m, w* = w_{n+1/2} + dt T/I
@@ -38,7 +38,7 @@ def kick_drift(pos, vel, omega, vstar, wstar, force_n, force_t, torque, inv_mass
             mobility[i] = (ncont[i] + 1.0) * (im + radius[i] * radius[i] * ii)
             d2 = 0.0
             for c in range(3):
-                a = dt * (force_n[i, c] + force_t[i, c]) * im
+                a = dt * force[i, c] * im
                 v = vel[i, c] + a
                 vel[i, c] = v
                 vstar[i, c] = v + a
@@ -111,7 +111,7 @@ def advance(n_steps, pos, vel, vstar, omega, wstar, radius, inv_mass, inv_inerti
             grain_id, mobility, ncont, ft_wall, pos_at_build, nbr, n_nbr, ft_pair, old_nbr,
             old_n_nbr, old_ft, block_start, lo, cell_size, ncell, skin, k0_over_r0,
             gamma0_over_r0sq, gamma_t, mu, dt, drum_radius, drum_length, omega_drum, gx, gy, gz,
-            max_overlap, force_n, force_t, torque, ghost, ghost_hi, block_max_overlap,
+            max_overlap, force, torque, ghost, ghost_hi, block_max_overlap,
             block_worst_grain, block_disp, block_bad, need_rebuild, status):
     """Advance up to n_steps. status (int64[4]) gets (steps done, code, grain index or count,
     list swaps);
@@ -138,9 +138,9 @@ def advance(n_steps, pos, vel, vstar, omega, wstar, radius, inv_mass, inv_inerti
         contact_pass(pos, vel, vstar, wstar, radius, inv_mass, inv_inertia, species, mu, nbr,
                      n_nbr, block_start, k0_over_r0, gamma0_over_r0sq, gamma_t, dt, drum_radius,
                      drum_length, omega_drum, gx, gy, gz, ft_pair, ft_wall, mobility, ncont,
-                     force_n, force_t, torque, ghost, ghost_hi, block_max_overlap,
+                     force, torque, ghost, ghost_hi, block_max_overlap,
                      block_worst_grain)
-        add_ghosts(force_n, force_t, torque, ncont, ghost, ghost_hi, block_start)
+        add_ghosts(force, torque, ncont, ghost, ghost_hi, block_start)
         ov = block_max_overlap.max()
         if ov > worst_overlap:
             worst_overlap = ov
@@ -149,7 +149,7 @@ def advance(n_steps, pos, vel, vstar, omega, wstar, radius, inv_mass, inv_inerti
             status[1] = ERR_OVERLAP
             status[2] = block_worst_grain[np.argmax(block_max_overlap)]
             return worst_overlap
-        kick_drift(pos, vel, omega, vstar, wstar, force_n, force_t, torque, inv_mass, inv_inertia,
+        kick_drift(pos, vel, omega, vstar, wstar, force, torque, inv_mass, inv_inertia,
                    radius, ncont, mobility, dt, pos_at_build, block_start, drum_radius, drum_length, block_disp,
                    block_bad)
         for b in range(block_bad.size):

@@ -27,13 +27,20 @@ def cell_index(pos, lo, cell_size, ncell):
 
 
 @njit(cache=True)
-def sort_order(cells, n_cells):
-    """Stable permutation that sorts grains by cell (a counting sort, O(N + cells))."""
+def cell_starts(cells, n_cells):
+    """start[c] .. start[c+1] are the grains of cell c once sorted (counts need no sorting)."""
     start = np.zeros(n_cells + 1, dtype=np.int64)
     for c in cells:
         start[c + 1] += 1
     for c in range(n_cells):
         start[c + 1] += start[c]
+    return start
+
+
+@njit(cache=True)
+def sort_order(cells, n_cells):
+    """Stable permutation that sorts grains by cell (a counting sort, O(N + cells))."""
+    start = cell_starts(cells, n_cells)
     order = np.empty(cells.size, dtype=np.int64)
     for i in range(cells.size):
         c = cells[i]
@@ -48,17 +55,6 @@ def gather_rows(a, order):
     tmp = a.copy()
     for i in prange(a.shape[0]):
         a[i] = tmp[order[i]]
-
-
-@njit(cache=True)
-def cell_starts(sorted_cells, n_cells):
-    """start[c] .. start[c+1] are the (sorted) grains of cell c."""
-    start = np.zeros(n_cells + 1, dtype=np.int64)
-    for c in sorted_cells:
-        start[c + 1] += 1
-    for c in range(n_cells):
-        start[c + 1] += start[c]
-    return start
 
 
 @njit(parallel=True, cache=True)
