@@ -7,6 +7,7 @@
 #
 # Everything the rules do lives in bandsim.study (docs/study.md); workflow/scripts/ only calls it.
 
+import json
 import os
 from pathlib import Path
 
@@ -40,6 +41,19 @@ RUNS = STUDY.ids
 os.environ.setdefault("NUMBA_CACHE_DIR", str(Path("results/.numba_cache").resolve()))
 # netCDF/HDF5 on network file systems: file locking often fails there and is not needed here.
 os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
+
+# An engine change makes the compiled cache stale. Snakemake (9.27) schedules only the cache job
+# when a params change is what triggers it and the simulations take it as ancient() input, so a
+# stale marker is removed here instead: the cache job then runs as if new, and the rest of the DAG
+# (missing outputs) is scheduled in the same invocation.
+_NUMBA_DONE = Path("results/.numba_cache.done")
+if _NUMBA_DONE.exists():
+    try:
+        _recorded = json.loads(_NUMBA_DONE.read_text()).get("engine_digest")
+    except ValueError:
+        _recorded = None
+    if _recorded != study.engine_source_digest():
+        _NUMBA_DONE.unlink()
 
 wildcard_constraints:
     run=r"L[0-9.]+cm_c[0-9.]+_s[0-9]+",

@@ -15,20 +15,21 @@
 #   40 cm drum of radius 9.6 cm starts with 3 L-bands and 2 S-bands: the same l / R_d as 20 cm here).
 # - fill_fraction 0.30 (paper: 20-50 %; a fuller drum than the 20 % default gives a thicker
 #   flowing layer and a well-formed radial core, from which the bands grow).
-# - dt_fraction 20 (dt = t_c/20 = 5.98e-5 s instead of the paper's t_c/30): 1.5x fewer steps;
-#   the engine accepts >= 5; check against the accuracy study (docs/accuracy.md) before going coarser.
-# - 40 revolutions (~1.34e6 steps): the paper sees radial segregation after a few rotations and
+# - dt_fraction 15 (dt = t_c/15 = 7.97e-5 s instead of the paper's t_c/30): 2x fewer steps. The
+#   accuracy study (README, "Speed against error") measured at N_dt = 15: restitution within
+#   0.22 %, contact time within 0.43 %, oblique impacts within 0.16 % of the impact speed, and
+#   angle of repose, radial segregation and Delta_seg indistinguishable from N_dt = 60 (4 seeds).
+# - 50 revolutions (~1.26e6 steps): the paper sees radial segregation after a few rotations and
 #   bands "shortly after the rotation starts"; runs B/C reach their first plateau of Delta_seg
-#   before ~40 revolutions (their merging, at ~75 rev, is out of reach here).
+#   within a few tens of revolutions (their merging, at ~75 rev, is out of reach here).
 # - slice_width 5 mm (~R_L): 20 and 40 slices, so the 2-slice minimum band width is 1 cm.
 # - sample_every_rev 0.25: 161 samples; the oscillation test (first 20 % skipped) can resolve
 #   periods from 0.5 to ~16 revolutions.
 # Cost (bandsim.study.estimate_resources, printed by snakemake at start):
 #   l = 10 cm: 1088 S + 136 L = 1224 grains; l = 20 cm: 2175 S + 272 L = 2447 grains
-#   steps per run: 1.338e6 rotating + 3.3e4 settling (2 s assumed)
-#   per run: 1.68e9 particle-steps (10 cm, ~4.7 min) and 3.36e9 (20 cm, ~9.3 min)
-#   total: 4 x (1.68e9 + 3.36e9) = 2.01e10 particle-steps = 3360 core-seconds at 6e6/s/thread:
-#   ~28 minutes with two single-thread runs at a time, plus ~1 min compile and analysis.
+#   steps per run: 1.255e6 rotating + 2.5e4 settling (2 s assumed)
+#   total: 4 x (1224 + 2447) x 1.28e6 = 1.88e10 particle-steps = 3130 core-seconds at
+#   6e6/s/thread: ~26 minutes with two single-thread runs at a time, plus compile and analysis.
 #   That leaves ~2x margin to the 60-minute budget for a lower throughput on small beds.
 
 # Drum lengths l to sweep (m, 0 < l <= 5). The paper: 0.4 to 2.5 m.
@@ -54,9 +55,10 @@ run:
   fill_fraction: 0.30      # share of the drum volume taken by the settled bed, 0.1-0.5 [0.20]
   # n_grains: null         # total grains; when set it overrides fill_fraction [null]
   rotation_rate: 0.5       # revolutions per second [0.5]
-  revolutions: 40          # revolutions simulated after the bed has settled [2]
+  revolutions: 50          # revolutions simulated after the bed has settled [2]
   sample_every_rev: 0.25   # sampling interval of c_s(z, t), revolutions [0.1]
-  dt_fraction: 20          # time step dt = (shortest collision time) / dt_fraction, >= 5 [30]
+  dt_fraction: 15          # time step dt = (shortest collision time) / dt_fraction, >= 5 [30];
+                           # 15: contact errors < 0.5 %, drum statistics unchanged (README, accuracy)
   slice_width: 0.005       # axial slice width, m [null -> 2 R_L = 9.6 mm]
   threads: 1               # Numba threads per run (= SLURM cpus-per-task) [1]; 2 cores here:
                            # two single-thread runs at a time beat one two-thread run.
