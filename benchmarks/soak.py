@@ -50,7 +50,9 @@ def soak(grains: int = 1000, steps: int = 1_000_000, rest_steps: int = 100_000, 
         particle_steps_per_s=system.n * steps / wall_rot, grains_inside=inside, all_finite=finite,
         worst_overlap=system.worst_overlap, ke_rotating_mean_J=float(np.mean(ke_rot)),
         ke_rest_start_J=float(ke_rest[0]), ke_rest_end_J=float(ke_rest[-1]),
-        ke_rest_second_half_max_over_first_value=float(late.max() / late[0]),
+        # creeping grains slip now and then (potential energy turned into motion); what must not
+        # happen is energy growing back: the late maximum stays far below the starting value
+        ke_rest_second_half_max_over_start=float(late.max() / ke_rest[0]),
         ke_rest_per_grain_over_mSgRS=float(ke_rest[-1] / system.n / (cfg.mass_small * 9.81 * cfg.r_small)),
     )
 

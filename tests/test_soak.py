@@ -15,7 +15,7 @@ def test_soak_million_steps_no_loss_no_nan_no_gain_at_rest():
     res = soak.soak(grains=1000, steps=1_000_000, rest_steps=100_000)
     assert res["grains_inside"] and res["all_finite"]
     assert res["worst_overlap"] < 0.3
-    # at rest the energy decays: the end is far below the start, and the second half never
-    # climbs above its own first value by more than isolated creep slips (factor 10)
+    # at rest the energy decays: the end and every value of the second half stay far below the
+    # start (isolated creep slips included)
     assert res["ke_rest_end_J"] < 1e-3 * res["ke_rest_start_J"]
-    assert res["ke_rest_second_half_max_over_first_value"] < 10
+    assert res["ke_rest_second_half_max_over_start"] < 1e-3
