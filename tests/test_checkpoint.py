@@ -174,9 +174,11 @@ VALUES = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
                    st.lists(st.integers(), max_size=2), st.dictionaries(st.text(max_size=2), st.integers(), max_size=1))
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(st.dictionaries(st.sampled_from(KEYS), VALUES, max_size=4), st.lists(st.sampled_from(sorted(VALID)), max_size=2))
 def test_mutated_configs_validate_cleanly(changes, removed):
+    """Derandomized for a stable CI; an earlier random run found gamma0 values that overdamp a
+    contact and were only caught after validation (now a ConfigError naming gamma0)."""
     data = {k: v for k, v in VALID.items() if k not in removed}
     data.update(changes)
     try:

@@ -71,6 +71,7 @@ def test_clipped_solution_is_consistent():
         ({"dt_fraction": 3}, ["dt_fraction", "stability limit", "5"]),
         ({"threads": True}, ["threads", "wrong type"]),
         ({"n_grains": 10**7}, ["n_grains", "50 %"]),
+        ({"gamma0": 5.0}, ["gamma0", "overdamps", "allowed: gamma0 <"]),
     ],
 )
 def test_bad_config_names_key_value_and_range(data, words):

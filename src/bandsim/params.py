@@ -28,21 +28,21 @@ class ConfigError(ValueError):
 
 # name: (lower, upper, lower_inclusive, upper_inclusive); None = unbounded
 _RANGES: dict[str, tuple] = {
-    "r_small": (0.0, None, False, True),
-    "r_large": (0.0, None, False, True),
-    "density": (0.0, None, False, True),
+    "r_small": (0.0, 1.0, False, True),
+    "r_large": (0.0, 1.0, False, True),
+    "density": (0.0, 1e5, False, True),
     "small_volume_fraction": (0.0, 1.0, False, False),
-    "n_grains": (2, None, True, True),
+    "n_grains": (2, 10**8, True, True),
     "fill_fraction": (0.10, 0.50, True, True),
     "packing_fraction": (0.3, 0.74, True, True),
-    "drum_radius": (0.0, None, False, True),
-    "drum_length": (0.0, None, False, True),
+    "drum_radius": (0.0, 100.0, False, True),
+    "drum_length": (0.0, 1000.0, False, True),
     "rotation_rate": (0.0, 10.0, True, True),
     "gravity": (0.0, 1000.0, True, True),
-    "r0": (0.0, None, False, True),
-    "k0": (0.0, None, False, True),
-    "gamma0": (0.0, None, True, True),
-    "gamma_t": (0.0, None, True, True),
+    "r0": (0.0, 1.0, False, True),
+    "k0": (0.0, 1e12, False, True),
+    "gamma0": (0.0, 1e6, True, True),
+    "gamma_t": (0.0, 1e9, True, True),
     "stiffness_scale": (0.01, 100.0, True, True),
     "mu_ss": (0.0, 10.0, True, True),
     "mu_ll": (0.0, 10.0, True, True),
@@ -50,16 +50,16 @@ _RANGES: dict[str, tuple] = {
     "mu_sw": (0.0, 10.0, True, True),
     "mu_lw": (0.0, 10.0, True, True),
     "dt_fraction": (0.0, 1e6, False, True),
-    "skin": (0.0, None, False, True),
+    "skin": (0.0, 1.0, False, True),
     "revolutions": (0.0, 1e6, True, True),
-    "sample_every_rev": (0.0, None, False, True),
-    "slice_width": (0.0, None, False, True),
-    "settle_speed": (0.0, None, False, True),
-    "settle_max_time": (0.0, None, False, True),
+    "sample_every_rev": (0.0, 1e6, False, True),
+    "slice_width": (0.0, 1000.0, False, True),
+    "settle_speed": (0.0, 1e3, False, True),
+    "settle_max_time": (0.0, 1e6, False, True),
     "max_overlap": (0.0, 1.0, False, False),
     "seed": (0, 2**63 - 1, True, True),
     "threads": (1, 1024, True, True),
-    "checkpoint_every_rev": (0.0, None, False, True),
+    "checkpoint_every_rev": (0.0, 1e6, False, True),
 }
 
 # Explicit integration of the normal spring-dashpot is stable for omega0*dt < 2 (pi/dt_fraction < 2,
@@ -173,6 +173,13 @@ class RunConfig:
 
     # ---- validation -----------------------------------------------------------------------
     def validate(self) -> None:
+        try:
+            self._validate()
+        except (OverflowError, ZeroDivisionError) as exc:
+            raise ConfigError(f"the parameters give no finite derived constants ({exc}); "
+                              "check radii, density, k0 and gamma0 for extreme values") from None
+
+    def _validate(self) -> None:
         for name, (lo, hi, lo_inc, hi_inc) in _RANGES.items():
             value = getattr(self, name)
             if value is None:
@@ -212,6 +219,20 @@ class RunConfig:
             raise ConfigError(
                 f"the config gives N_S = {self.n_small}, N_L = {self.n_large}: both species need at least one "
                 f"grain; raise n_grains or fill_fraction, or change small_volume_fraction"
+            )
+        # every contact must be underdamped (a restitution coefficient exists)
+        zetas = {}
+        for name, (reff, meff) in self._pair_geometry().items():
+            k = self.k0_eff * reff / self.r0
+            g = self.gamma0_eff * (reff / self.r0) ** 2
+            zetas[name] = g / (2.0 * math.sqrt(k * meff))
+        worst = max(zetas, key=zetas.get)
+        if zetas[worst] >= 1.0:
+            limit = self.gamma0 / zetas[worst]
+            raise ConfigError(
+                f"gamma0 = {self.gamma0!r} overdamps the {worst} contact (damping ratio "
+                f"{zetas[worst]:.3g}) with k0 = {self.k0!r}; allowed: gamma0 < {limit:.3g} kg/s "
+                f"for these k0, radii and density"
             )
         # settled bed must fit with room above it: bed volume <= 50 % of drum
         if self.bed_volume > 0.5 * self.drum_volume * 1.0001:
@@ -300,6 +321,17 @@ class RunConfig:
         return 2.0 * math.pi * self.rotation_rate
 
     # ---- contact constants --------------------------------------------------------------
+    def _pair_geometry(self) -> dict[str, tuple[float, float]]:
+        """(Reff, m_eff) per pair type; a wall has infinite radius and mass."""
+        rs, rl, ms, ml = self.r_small, self.R_L, self.mass_small, self.mass_large
+        return {
+            "SS": (rs / 2, ms / 2),
+            "SL": (rs * rl / (rs + rl), ms * ml / (ms + ml)),
+            "LL": (rl / 2, ml / 2),
+            "SW": (rs, ms),
+            "LW": (rl, ml),
+        }
+
     def pair_table(self) -> dict[str, dict[str, float]]:
         """Per pair type: Reff, m_eff, k, gamma, mu, collision time, restitution (clipped and not)."""
         rs, rl, ms, ml = self.r_small, self.R_L, self.mass_small, self.mass_large
