@@ -223,8 +223,7 @@ class RunConfig:
         # every contact must be underdamped (a restitution coefficient exists)
         zetas = {}
         for name, (reff, meff) in self._pair_geometry().items():
-            k = self.k0_eff * reff / self.r0
-            g = self.gamma0_eff * (reff / self.r0) ** 2
+            k, g = self.pair_stiffness(reff)
             zetas[name] = g / (2.0 * math.sqrt(k * meff))
         worst = max(zetas, key=zetas.get)
         if zetas[worst] >= 1.0:
@@ -332,25 +331,18 @@ class RunConfig:
             "LW": (rl, ml),
         }
 
+    def pair_stiffness(self, reff: float) -> tuple[float, float]:
+        """k_ij = k0 Reff/R0 (N/m) and gamma_ij = gamma0 (Reff/R0)^2 (kg/s), shortcut included."""
+        return self.k0_eff * reff / self.r0, self.gamma0_eff * (reff / self.r0) ** 2
+
     def pair_table(self) -> dict[str, dict[str, float]]:
         """Per pair type: Reff, m_eff, k, gamma, mu, collision time, restitution (clipped and not)."""
-        rs, rl, ms, ml = self.r_small, self.R_L, self.mass_small, self.mass_large
-        inf = math.inf
-        pairs = {
-            "SS": (rs, rs, ms, ms, self.mu_ss),
-            "SL": (rs, rl, ms, ml, self.mu_SL),
-            "LL": (rl, rl, ml, ml, self.mu_ll),
-            "SW": (rs, inf, ms, inf, self.mu_sw),
-            "LW": (rl, inf, ml, inf, self.mu_lw),
-        }
+        mu = {"SS": self.mu_ss, "SL": self.mu_SL, "LL": self.mu_ll, "SW": self.mu_sw, "LW": self.mu_lw}
         out = {}
-        for name, (ri, rj, mi, mj, mu) in pairs.items():
-            reff = ri if rj == inf else ri * rj / (ri + rj)
-            meff = mi if mj == inf else mi * mj / (mi + mj)
-            k = self.k0_eff * reff / self.r0
-            g = self.gamma0_eff * (reff / self.r0) ** 2
+        for name, (reff, meff) in self._pair_geometry().items():
+            k, g = self.pair_stiffness(reff)
             out[name] = dict(
-                reff=reff, m_eff=meff, k=k, gamma=g, mu=mu, **spring_dashpot(k, g, meff)
+                reff=reff, m_eff=meff, k=k, gamma=g, mu=mu[name], **spring_dashpot(k, g, meff)
             )
         return out
 

@@ -6,7 +6,6 @@ The list holds, for each grain i, the grains j > i closer than R_i + R_j + skin.
 until some grain has moved more than skin/2 since the build.
 """
 
-import math
 
 import numpy as np
 from numba import njit, prange
@@ -102,20 +101,3 @@ def build_half_list(pos, radius, sorted_cells, start, ncell, skin, nbr, n_nbr):
         n_nbr[i] = min(cnt, cap)
         need[i] = cnt
     return need.max() if n > 0 else 0
-
-
-@njit(parallel=True, cache=True)
-def max_displacement_sq(pos, pos_at_build):
-    n = pos.shape[0]
-    out = np.zeros(n)
-    for i in prange(n):
-        dx = pos[i, 0] - pos_at_build[i, 0]
-        dy = pos[i, 1] - pos_at_build[i, 1]
-        dz = pos[i, 2] - pos_at_build[i, 2]
-        out[i] = dx * dx + dy * dy + dz * dz
-    m = 0.0
-    for i in range(n):
-        v = out[i]
-        if not (v <= m):  # also catches NaN
-            m = v if v == v else math.inf
-    return m
