@@ -20,12 +20,6 @@ MAGIC = b"BANDSIM-CKPT1\n"
 LATEST = "state.npz"
 PREVIOUS = "state.prev.npz"
 
-# every array of System that the next step reads (work arrays are recomputed each step)
-STATE_ARRAYS = ("pos", "vel", "omega", "vstar", "wstar", "radius", "inv_mass", "inv_inertia",
-                "species", "grain_id", "mobility", "ft_wall", "pos_at_build", "nbr", "n_nbr",
-                "ft_pair", "need_rebuild")
-STATE_SCALARS = ("time", "steps", "worst_overlap", "omega_drum")
-
 
 class CheckpointError(RuntimeError):
     """A checkpoint that cannot be used or written; the message says what to do."""
@@ -42,9 +36,13 @@ def save(directory, system, extra: dict, config_hash: str) -> Path:
     """Write the system's state plus ``extra`` (JSON-able dict and arrays) atomically."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    arrays = {f"state_{k}": getattr(system, k) for k in STATE_ARRAYS}
-    meta = {k: getattr(system, k) for k in STATE_SCALARS}
-    meta.update(config_hash=config_hash, capacity=int(system.nbr.shape[1]))
+    arrays, meta = {}, {"config_hash": config_hash, "state_scalars": []}
+    for k, v in system.state().items():
+        if isinstance(v, np.ndarray):
+            arrays[f"state_{k}"] = v
+        else:
+            meta[k] = v
+            meta["state_scalars"].append(k)
     for k, v in extra.items():
         if isinstance(v, np.ndarray):
             arrays[f"extra_{k}"] = v
@@ -116,17 +114,12 @@ def load(directory, config_hash: str, warn=print) -> dict | None:
 
 def restore(system, ck: dict) -> None:
     """Put a checkpoint's state into a System built from the same config."""
-    cap = ck["meta"]["capacity"]
-    if system.nbr.shape[1] != cap:
-        system._alloc(cap)
-    for k in STATE_ARRAYS:
-        arr = getattr(system, k)
-        src = ck[f"state_{k}"]
-        if arr.shape != src.shape:
-            raise CheckpointError(f"checkpoint array {k} has shape {src.shape}, expected {arr.shape}")
-        arr[...] = src
-    for k in STATE_SCALARS:
-        setattr(system, k, type(getattr(system, k))(ck["meta"][k]))
+    state = {k[len("state_"):]: v for k, v in ck.items() if k.startswith("state_")}
+    state.update({k: ck["meta"][k] for k in ck["meta"]["state_scalars"]})
+    try:
+        system.load_state(state)
+    except ValueError as exc:
+        raise CheckpointError(f"checkpoint {ck.get('path', '')}: {exc}") from None
 
 
 def clear(directory) -> None:

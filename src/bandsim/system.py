@@ -124,6 +124,36 @@ class System:
     def n(self) -> int:
         return len(self.radius)
 
+    # ---- state (what a checkpoint holds) ------------------------------------------------------
+    # Every array the next step reads; everything else is a work array, recomputed each step.
+    STATE_ARRAYS = ("pos", "vel", "omega", "vstar", "wstar", "radius", "inv_mass", "inv_inertia",
+                    "species", "grain_id", "mobility", "ft_wall", "pos_at_build", "nbr", "n_nbr",
+                    "ft_pair", "need_rebuild")
+    STATE_SCALARS = ("time", "steps", "worst_overlap", "omega_drum")
+
+    def state(self) -> dict:
+        """The full dynamical state as one mapping of names to arrays and scalars: enough to
+        continue the run bit for bit in a System built from the same config (load_state)."""
+        out = {k: getattr(self, k) for k in self.STATE_ARRAYS}
+        out.update({k: getattr(self, k) for k in self.STATE_SCALARS})
+        return out
+
+    def load_state(self, state: dict) -> None:
+        """Take back a mapping made by state() (of a System of the same config)."""
+        missing = [k for k in self.STATE_ARRAYS + self.STATE_SCALARS if k not in state]
+        if missing:
+            raise ValueError(f"state lacks {', '.join(missing)}")
+        capacity = np.shape(state["nbr"])[1]
+        if self.nbr.shape[1] != capacity:
+            self._alloc(capacity)
+        for k in self.STATE_ARRAYS:
+            arr, src = getattr(self, k), np.asarray(state[k])
+            if arr.shape != src.shape:
+                raise ValueError(f"state array {k} has shape {src.shape}, expected {arr.shape}")
+            arr[...] = src
+        for k in self.STATE_SCALARS:
+            setattr(self, k, type(getattr(self, k))(state[k]))
+
     # ---- stepping --------------------------------------------------------------------------
     def run(self, n_steps: int) -> None:
         """Advance n_steps time steps; raises SimulationError if the run becomes unphysical."""
