@@ -43,5 +43,6 @@ def bench(cfg: RunConfig, steps: int, warmup: int = 200) -> dict:
         setup_wall_s=setup,
         drum_length=cfg.drum_length,
         dt_fraction=cfg.dt_fraction,
-        neighbour_capacity=int(system.nbr.shape[1]),
+        neighbour_slots=int(system.row_start[-1]),
+        blocks=system.n_blocks,
     )

@@ -80,7 +80,8 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
         else:
             ck = checkpoint.load(checkpoint_dir, chash, warn=lambda m: print(m, file=sys.stderr))
     if ck is not None:
-        system = System.from_config(cfg, ck["state_pos"], ck["state_radius"], ck["state_species"])
+        xr = ck["state_xr"]
+        system = System.from_config(cfg, xr[:, :3], xr[:, 3], ck["state_species"])
         checkpoint.restore(system, ck)
         for k in range(len(ck["extra_times"])):
             rows.append((ck["extra_times"][k], ck["extra_rotations"][k], ck["extra_cs"][k],

@@ -1,8 +1,12 @@
 """A set of grains in a drum, advanced by the kernels: the state and the step loop, no I/O.
 
-``System`` owns the structure-of-arrays state (positions, half-step velocities, spins, radii,
-inverse masses and inertias, species, grain ids) and the work arrays the kernels need. Grains are
-reordered in memory at each neighbour-list rebuild; ``grain_id`` keeps their identity.
+``System`` owns the state as a few packed per-grain arrays (kernels/integrate.py names their
+columns): ``xr`` (position, radius), ``kin`` (half-step velocity and spin, the friction
+predictors, the Gershgorin weight, the position at the last list build), ``species``,
+``grain_id``, the friction memory of pair and wall contacts, and the work arrays the kernels
+need, all allocated here so that a step or a rebuild allocates nothing. Grains are reordered in
+memory at each neighbour-list rebuild; ``grain_id`` keeps their identity. ``pos``, ``vel``,
+``omega`` and ``radius`` are views into the packed arrays.
 """
 
 from __future__ import annotations
@@ -12,11 +16,13 @@ import math
 import numba
 import numpy as np
 
-from .kernels import integrate as _int
-from .kernels.forces import NGHOST
-from .params import RunConfig
+from .kernels import neighbours as _nb
+from .kernels import step as _step
+from .kernels.contact import FRICTION_EXPLICIT, FRICTION_IMPLICIT
+from .kernels.integrate import AT_BUILD, KIN_COLUMNS, MOBILITY, SPIN, VEL, VSTAR, WSTAR
+from .params import SPECIES_LARGE, SPECIES_SMALL, RunConfig
 
-WALL = 2  # species index of the wall in the friction matrix
+FRICTION_LAWS = {"implicit": FRICTION_IMPLICIT, "explicit": FRICTION_EXPLICIT}
 
 
 class SimulationError(RuntimeError):
@@ -34,103 +40,214 @@ def set_threads(threads: int) -> None:
     numba.set_num_threads(threads)
 
 
+def contact_tables(cfg: RunConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The kernels' constants (kernels/step.py): pair_const[t, (k, gamma, mu, 1/R_min)] for the
+    grain pairs t = 2 s_i + s_j, the cylinder (4 + s) and the caps (6 + s), and
+    grain_const[s, (1/m, 1/I, m)], from the config's pair table (k = k0 Reff/R0 lives there)."""
+    table = cfg.pair_table()
+    radius = {SPECIES_SMALL: cfg.r_small, SPECIES_LARGE: cfg.R_L}
+    name = {SPECIES_SMALL: "S", SPECIES_LARGE: "L"}
+    mu = cfg.mu_matrix()
+    pair_const = np.zeros((8, 4))
+    for si in (SPECIES_SMALL, SPECIES_LARGE):
+        for sj in (SPECIES_SMALL, SPECIES_LARGE):
+            p = table["".join(sorted(name[si] + name[sj], key="SL".index))]
+            pair_const[2 * si + sj] = (p["k"], p["gamma"], mu[si, sj], 1.0 / min(radius[si], radius[sj]))
+        wall = table[name[si] + "W"]
+        cap_column = 3 if mu.shape[1] > 3 else 2  # caps have their own friction once params has it
+        pair_const[_step.CYLINDER_ROW + si] = (wall["k"], wall["gamma"], mu[si, 2], 1.0 / radius[si])
+        pair_const[_step.CAP_ROW + si] = (wall["k"], wall["gamma"], mu[si, cap_column], 1.0 / radius[si])
+    grain_const = np.zeros((2, 3))
+    for s, r in radius.items():
+        m = cfg.density * 4.0 / 3.0 * math.pi * r**3
+        grain_const[s] = (1.0 / m, 1.0 / (0.4 * m * r * r), m)  # solid spheres
+    return pair_const, grain_const
+
+
 class System:
     """Grains in a drum of radius ``drum_radius`` and length ``drum_length`` (m)."""
 
-    def __init__(self, pos, radius, species, density, *, drum_radius, drum_length, k0, r0,
-                 gamma0, gamma_t, mu, dt, gravity=(0.0, -9.81, 0.0), skin=None,
-                 max_overlap=0.3, threads=1, vel=None, omega=None):
+    # Every array the next step reads; everything else is a work array (WORK_ARRAYS), refilled
+    # before it is read. A checkpoint holds exactly state().
+    STATE_ARRAYS = ("xr", "kin", "species", "grain_id", "near_wall", "ft_wall", "row_start", "nbr",
+                    "ft_pair", "block_start", "head_end", "need_rebuild")
+    STATE_SCALARS = ("time", "steps", "worst_overlap", "omega_drum")
+    WORK_ARRAYS = ("rings", "inboxes", "xr2", "kin2", "ft_wall2", "small_tmp", "id_tmp", "cells",
+                   "cell_start", "cursor", "order", "row_tmp", "old_row_start", "old_nbr", "old_ft",
+                   "block_out", "status", "sizes", "pair_const", "grain_const", "grid_lo", "ncell",
+                   "cell_size")
+
+    def __init__(self, cfg: RunConfig, pos, radius, species, *, drum_radius=None, drum_length=None,
+                 gravity=None, skin=None, max_overlap=None, threads=None, vel=None, omega=None,
+                 blocks=None):
         n = len(radius)
-        self.pos = np.ascontiguousarray(pos, dtype=np.float64).reshape(n, 3).copy()
-        self.vel = np.zeros((n, 3)) if vel is None else np.array(vel, dtype=np.float64).reshape(n, 3)
-        self.omega = np.zeros((n, 3)) if omega is None else np.array(omega, dtype=np.float64).reshape(n, 3)
-        self.radius = np.asarray(radius, dtype=np.float64).copy()
-        self.species = np.asarray(species, dtype=np.int64).copy()
-        mass = density * 4.0 / 3.0 * math.pi * self.radius**3
-        self.inv_mass = 1.0 / mass
-        self.inv_inertia = 1.0 / (0.4 * mass * self.radius**2)  # solid spheres
-        self.grain_id = np.arange(n, dtype=np.int64)
-        self.density = float(density)
-        self.drum_radius = float(drum_radius)
-        self.drum_length = float(drum_length)
-        self.k0_over_r0 = k0 / r0
-        self.gamma0_over_r0sq = gamma0 / r0**2
-        self.gamma_t = float(gamma_t)
-        self.mu = np.ascontiguousarray(mu, dtype=np.float64)
-        self.dt = float(dt)
-        self.gravity = tuple(float(g) for g in gravity)
-        self.skin = float(0.4 * self.radius.min() if skin is None else skin)
-        self.max_overlap = float(max_overlap)
-        self.threads = int(threads)
+        self.drum_radius = float(cfg.R_d if drum_radius is None else drum_radius)
+        self.drum_length = float(cfg.drum_length if drum_length is None else drum_length)
+        self.gravity = tuple(float(g) for g in ((0.0, -cfg.gravity, 0.0) if gravity is None else gravity))
+        self.skin = float(cfg.skin_m if skin is None else skin)
+        self.max_overlap = float(cfg.max_overlap if max_overlap is None else max_overlap)
+        self.threads = int(cfg.threads if threads is None else threads)
+        self.gamma_t = float(cfg.gamma_t)
+        self.dt = float(cfg.dt)
+        self.density = float(cfg.density)
+        self.friction_law = FRICTION_LAWS[getattr(cfg, "friction_solver", "implicit")]
+        self.caps_rotate = bool(getattr(cfg, "caps_rotate", True))
+        self.pair_const, self.grain_const = contact_tables(cfg)
+        species = np.asarray(species, dtype=np.int8)
+        expected = np.where(species == SPECIES_LARGE, cfg.R_L, cfg.r_small)
+        if not np.allclose(radius, expected, rtol=1e-12, atol=0.0):
+            raise ValueError("every grain's radius must be that of its species (r_small or R_L)")
         self.omega_drum = 0.0  # rad/s about +z
         self.time = 0.0
         self.steps = 0
         self.worst_overlap = 0.0
-        # per-grain state carried between steps (reordered with the grains)
-        self.force = np.zeros((n, 3))  # total force of the last step (N)
-        self.vstar = self.vel.copy()  # friction predictors, see kernels/forces.py
-        self.wstar = self.omega.copy()
-        # Gershgorin weight (contacts + 1)(1/m + R^2/I) of each grain at the last step (1/kg)
-        self.mobility = self.inv_mass + self.radius**2 * self.inv_inertia
-        self.ft_wall = np.zeros((n, 2, 3))  # friction memory: cylinder, cap
+
+        self.xr = np.zeros((n, 4))
+        self.xr[:, :3] = np.asarray(pos, dtype=np.float64).reshape(n, 3)
+        self.xr[:, 3] = expected
+        self.kin = np.zeros((n, KIN_COLUMNS))
+        if vel is not None:
+            self.kin[:, VEL:VEL + 3] = np.asarray(vel, dtype=np.float64).reshape(n, 3)
+        if omega is not None:
+            self.kin[:, SPIN:SPIN + 3] = np.asarray(omega, dtype=np.float64).reshape(n, 3)
+        self.kin[:, VSTAR:VSTAR + 3] = self.kin[:, VEL:VEL + 3]
+        self.kin[:, WSTAR:WSTAR + 3] = self.kin[:, SPIN:SPIN + 3]
+        gc = self.grain_const[species.astype(np.int64)]
+        self.kin[:, MOBILITY] = gc[:, _step.INV_MASS] + expected**2 * gc[:, _step.INV_INERTIA]
+        self.kin[:, AT_BUILD:AT_BUILD + 3] = self.xr[:, :3]
+        self.species = species.copy()
+        self.grain_id = np.arange(n, dtype=np.int64)
+        self.near_wall = np.zeros(n, dtype=np.int8)
+        self.ft_wall = np.zeros((n, 6))  # friction memory: cylinder (0:3), cap (3:6)
+        self.xr2 = np.zeros_like(self.xr)
+        self.kin2 = np.zeros_like(self.kin)
+        self.ft_wall2 = np.zeros_like(self.ft_wall)
+        self.small_tmp = np.zeros(n, dtype=np.int8)
+        self.id_tmp = np.zeros(n, dtype=np.int64)
+        self.cells = np.zeros(n, dtype=np.int64)
+        self.row_tmp = np.zeros((n, 24), dtype=np.int32)  # one list row per grain, before compaction
+        self.order = np.zeros(n, dtype=np.int64)
         self._setup_grid()
-        self._alloc(capacity=16)
+        # the block count is the grid's (never the thread count's); ``blocks`` overrides it for tests
+        nblocks = _nb.block_count(self.ncell) if blocks is None else int(blocks)
+        self.block_start = np.zeros(nblocks + 1, dtype=np.int64)
+        self.block_start[-1] = n
+        self.head_end = np.zeros(nblocks, dtype=np.int64)
+        self.block_out = np.zeros((nblocks, 4))
+        self.need_rebuild = np.ones(1, dtype=np.int64)
+        self.status = np.zeros(5, dtype=np.int64)
+        self.sizes = np.zeros(4, dtype=np.int64)
+        self._alloc_lists(capacity=8 * n + 64)
+        self._alloc_accumulators(ring=1024, inbox=1024)
 
     @classmethod
     def from_config(cls, cfg: RunConfig, pos, radius, species, **overrides) -> "System":
-        kw = dict(
-            drum_radius=cfg.R_d, drum_length=cfg.drum_length, k0=cfg.k0_eff, r0=cfg.r0,
-            gamma0=cfg.gamma0_eff, gamma_t=cfg.gamma_t, mu=cfg.mu_matrix(), dt=cfg.dt,
-            gravity=(0.0, -cfg.gravity, 0.0), skin=cfg.skin_m, max_overlap=cfg.max_overlap,
-            threads=cfg.threads,
-        )
-        kw.update(overrides)
-        return cls(pos, radius, species, cfg.density, **kw)
+        """A System with the config's drum, contact law and time step; ``overrides``: drum_radius,
+        drum_length, gravity (vector, m/s^2), skin, max_overlap, threads, vel, omega, blocks."""
+        return cls(cfg, pos, radius, species, **overrides)
+
+    @classmethod
+    def from_state(cls, cfg: RunConfig, state: dict, **overrides) -> "System":
+        """A System continuing from ``state()`` of one built from the same config."""
+        xr = np.asarray(state["xr"])
+        system = cls(cfg, xr[:, :3], xr[:, 3], state["species"], **overrides)
+        system.load_state(state)
+        return system
 
     # ---- set-up ----------------------------------------------------------------------------
     def _setup_grid(self):
-        self.cell_size = 2.0 * self.radius.max() + self.skin
-        margin = self.cell_size
-        self.grid_lo = np.array([-self.drum_radius - margin, -self.drum_radius - margin, -margin])
+        """Cells one cutoff deep in y and z and a fraction of it along x, padded by empty cells
+        where the stencil reaches beyond the drum (kernels/neighbours.py)."""
+        cutoff = (2.0 * float(self.xr[:, 3].max()) + self.skin) * (1.0 + 1e-9)
+        self.cell_size = np.array([cutoff / _nb.REACH_X, cutoff / _nb.REACH, cutoff / _nb.REACH])
+        pad = np.array([_nb.REACH_X, _nb.REACH, 0]) * self.cell_size
+        margin = cutoff  # grains may sit slightly outside the walls; beyond, they are clamped
+        self.grid_lo = np.array([-self.drum_radius - margin, -self.drum_radius - margin, -margin]) - pad
         span = np.array([2 * (self.drum_radius + margin)] * 2 + [self.drum_length + 2 * margin])
-        self.ncell = np.maximum(1, np.floor(span / self.cell_size)).astype(np.int64)
-        if self.ncell.prod() > 20_000_000:
-            raise ValueError("drum too large for the cell grid (more than 2e7 cells)")
+        inner = np.maximum(1, np.ceil(span / self.cell_size)).astype(np.int64)
+        self.ncell = inner + np.array([2 * _nb.REACH_X, 2 * _nb.REACH, _nb.REACH])
+        n_cells = int(self.ncell.prod())
+        if n_cells > 50_000_000:
+            raise ValueError("drum too large for the cell grid (more than 5e7 cells)")
+        self.cell_start = np.zeros(n_cells + 1, dtype=np.int64)
+        self.cursor = np.zeros(n_cells + 1, dtype=np.int64)
 
-    def _alloc(self, capacity):
-        n = len(self.radius)
-        nb = self.threads
-        self.nbr = np.zeros((n, capacity), dtype=np.int32)
-        self.n_nbr = np.zeros(n, dtype=np.int32)
+    def _alloc_lists(self, capacity):
+        """Both neighbour-list buffers (the current one and the one a rebuild fills), empty: the
+        pair friction memory restarts from zero."""
+        n = self.n
+        self.row_start = np.zeros(n + 1, dtype=np.int64)
+        self.nbr = np.zeros(capacity, dtype=np.int32)
         # friction memory per list slot: the implicit solver's warm start (float32 is plenty)
-        self.ft_pair = np.zeros((n, capacity, 3), dtype=np.float32)
+        self.ft_pair = np.zeros((capacity, 3), dtype=np.float32)
+        self.old_row_start = np.zeros_like(self.row_start)
         self.old_nbr = np.zeros_like(self.nbr)
-        self.old_n_nbr = np.zeros_like(self.n_nbr)
         self.old_ft = np.zeros_like(self.ft_pair)
-        self.ncont = np.zeros(n)
-        self.pos_at_build = self.pos.copy()
-        self.block_start = np.linspace(0, n, nb + 1).round().astype(np.int64)
-        self.torque = np.zeros((n, 3))
-        self.ghost = np.zeros((nb, n, NGHOST))
-        self.ghost_hi = np.zeros(nb, dtype=np.int64)
-        self.block_max_overlap = np.zeros(nb)
-        self.block_worst_grain = np.zeros(nb, dtype=np.int64)
-        self.block_disp = np.zeros(nb)
-        self.block_bad = np.full(nb, -1, dtype=np.int64)
-        self.need_rebuild = np.ones(1, dtype=np.int64)
-        self.status = np.zeros(4, dtype=np.int64)
+
+    def _alloc_accumulators(self, ring, inbox):
+        """Per block: a ring of force (0:3), torque (3:6), contact count (6) accumulators for the
+        grains ahead of the row being computed (``ring`` slots, a power of two), and an inbox for
+        what the block before adds to its head (kernels/step.py)."""
+        ring = 1 << max(0, int(ring - 1).bit_length())
+        self.rings = np.zeros((self.n_blocks, ring, 8))
+        self.inboxes = np.zeros((self.n_blocks, max(1, inbox), 8))
 
     @property
     def n(self) -> int:
-        return len(self.radius)
+        return self.xr.shape[0]
+
+    @property
+    def n_blocks(self) -> int:
+        return self.block_start.size - 1
+
+    # ---- views of the packed state -----------------------------------------------------------
+    @property
+    def pos(self) -> np.ndarray:
+        """Positions x_n (m), a view."""
+        return self.xr[:, 0:3]
+
+    @property
+    def radius(self) -> np.ndarray:
+        return self.xr[:, 3]
+
+    @property
+    def vel(self) -> np.ndarray:
+        """Half-step velocities v_{n-1/2} (m/s), a view."""
+        return self.kin[:, VEL:VEL + 3]
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Half-step spins w_{n-1/2} (rad/s), a view."""
+        return self.kin[:, SPIN:SPIN + 3]
+
+    @property
+    def inv_mass(self) -> np.ndarray:
+        return self.grain_const[self.species.astype(np.int64), _step.INV_MASS]
+
+    @property
+    def inv_inertia(self) -> np.ndarray:
+        return self.grain_const[self.species.astype(np.int64), _step.INV_INERTIA]
+
+    @property
+    def mass(self) -> np.ndarray:
+        return self.grain_const[self.species.astype(np.int64), _step.MASS]
+
+    @property
+    def force(self) -> np.ndarray:
+        """Total force of the last step (N), from the predictor v* = v_{n+1/2} + dt F/m."""
+        return (self.kin[:, VSTAR:VSTAR + 3] - self.vel) / (self.dt * self.inv_mass[:, None])
+
+    @property
+    def torque(self) -> np.ndarray:
+        """Total torque of the last step (N m), from w* = w_{n+1/2} + dt T/I."""
+        return (self.kin[:, WSTAR:WSTAR + 3] - self.omega) / (self.dt * self.inv_inertia[:, None])
+
+    @property
+    def block_max_overlap(self) -> np.ndarray:
+        """Worst overlap ratio of each block at the last step."""
+        return self.block_out[:, _step.WORST_OVERLAP]
 
     # ---- state (what a checkpoint holds) ------------------------------------------------------
-    # Every array the next step reads; everything else is a work array, recomputed each step.
-    STATE_ARRAYS = ("pos", "vel", "omega", "vstar", "wstar", "radius", "inv_mass", "inv_inertia",
-                    "species", "grain_id", "mobility", "ft_wall", "pos_at_build", "nbr", "n_nbr",
-                    "ft_pair", "need_rebuild")
-    STATE_SCALARS = ("time", "steps", "worst_overlap", "omega_drum")
-
     def state(self) -> dict:
         """The full dynamical state as one mapping of names to arrays and scalars: enough to
         continue the run bit for bit in a System built from the same config (load_state)."""
@@ -143,9 +260,9 @@ class System:
         missing = [k for k in self.STATE_ARRAYS + self.STATE_SCALARS if k not in state]
         if missing:
             raise ValueError(f"state lacks {', '.join(missing)}")
-        capacity = np.shape(state["nbr"])[1]
-        if self.nbr.shape[1] != capacity:
-            self._alloc(capacity)
+        capacity = np.shape(state["nbr"])[0]
+        if self.nbr.shape[0] != capacity:
+            self._alloc_lists(capacity)
         for k in self.STATE_ARRAYS:
             arr, src = getattr(self, k), np.asarray(state[k])
             if arr.shape != src.shape:
@@ -160,56 +277,59 @@ class System:
         set_threads(self.threads)
         left = int(n_steps)
         while left > 0:
-            ov = _int.advance(
-                left, self.pos, self.vel, self.vstar, self.omega, self.wstar, self.radius,
-                self.inv_mass, self.inv_inertia, self.species, self.grain_id, self.mobility,
-                self.ncont, self.ft_wall, self.pos_at_build, self.nbr, self.n_nbr, self.ft_pair,
-                self.old_nbr, self.old_n_nbr, self.old_ft, self.block_start, self.grid_lo, self.cell_size, self.ncell, self.skin,
-                self.k0_over_r0, self.gamma0_over_r0sq, self.gamma_t, self.mu, self.dt,
-                self.drum_radius, self.drum_length, self.omega_drum, *self.gravity,
-                self.max_overlap, self.force, self.torque, self.ghost,
-                self.ghost_hi, self.block_max_overlap, self.block_worst_grain, self.block_disp,
-                self.block_bad, self.need_rebuild, self.status,
+            omega_cap = self.omega_drum if self.caps_rotate else 0.0
+            ov = _step.advance(
+                left, self.xr, self.kin, self.rings, self.inboxes, self.species, self.grain_id, self.near_wall,
+                self.ft_wall, self.xr2, self.kin2, self.ft_wall2, self.small_tmp, self.id_tmp,
+                self.cells, self.cell_start, self.cursor, self.order, self.row_tmp, self.row_start, self.nbr,
+                self.ft_pair, self.old_row_start, self.old_nbr, self.old_ft, self.block_start,
+                self.head_end, self.pair_const, self.grain_const, self.grid_lo, self.cell_size,
+                self.ncell, self.skin, self.gamma_t, self.dt, *self.gravity, self.drum_radius,
+                self.drum_length, self.omega_drum, omega_cap, self.friction_law, self.max_overlap,
+                self.block_out, self.need_rebuild, self.status, self.sizes,
             )
             self.worst_overlap = max(self.worst_overlap, ov)
-            if self.status[3] % 2:  # the kernels swapped the list buffers
+            if self.status[3] % 2:  # the kernels swapped the grain buffers
+                self.xr, self.xr2 = self.xr2, self.xr
+                self.kin, self.kin2 = self.kin2, self.kin
+                self.ft_wall, self.ft_wall2 = self.ft_wall2, self.ft_wall
+            if self.status[4] % 2:  # ... and the list buffers
+                self.row_start, self.old_row_start = self.old_row_start, self.row_start
                 self.nbr, self.old_nbr = self.old_nbr, self.nbr
-                self.n_nbr, self.old_n_nbr = self.old_n_nbr, self.n_nbr
                 self.ft_pair, self.old_ft = self.old_ft, self.ft_pair
             done, code, info = int(self.status[0]), int(self.status[1]), int(self.status[2])
             self.steps += done
             self.time += done * self.dt
             left -= done
-            if code == _int.OK:
+            if code == _step.OK:
                 continue
-            if code == _int.ERR_NEIGHBOUR_CAPACITY:
-                self._grow(info + 8)
+            if code == _step.ERR_BUFFERS:
+                # rare (buffers widen a few times per run at most, mostly at the first build) and
+                # deterministic; the pair friction memory restarts from zero
+                slots, widest, ring, head = (int(v) for v in self.sizes)
+                if widest > self.row_tmp.shape[1]:
+                    self.row_tmp = np.zeros((self.n, widest + 8), dtype=np.int32)
+                self._alloc_lists(max(self.nbr.size, int(slots * 1.2) + 64))
+                if ring > self.rings.shape[1] or head > self.inboxes.shape[1]:
+                    self._alloc_accumulators(max(ring, self.rings.shape[1]),
+                                             max(int(head * 1.2), self.inboxes.shape[1]))
                 continue
             self._raise(code, info)
 
-    def _grow(self, capacity):
-        """Widen the neighbour list. The pair friction memory (the implicit solver's warm start)
-        restarts from zero: rare (the list widens a few times per run at most) and deterministic."""
-        pos_at_build = self.pos_at_build
-        self._alloc(capacity)  # the list is rebuilt on the next step
-        self.pos_at_build = pos_at_build
-
     def _raise(self, code, index):
         gid = int(self.grain_id[index]) if index >= 0 else -1
-        where = f"grain {gid} (species {'SL'[self.species[index]]}, position {self.pos[index].round(5).tolist()} m)" if index >= 0 else "a grain"
+        where = (f"grain {gid} (species {'SL'[self.species[index]]}, position "
+                 f"{self.pos[index].round(5).tolist()} m)") if index >= 0 else "a grain"
         cause = {
-            _int.ERR_OVERLAP: f"an overlap beyond max_overlap = {self.max_overlap} of the smaller radius "
-                              f"(worst {self.block_max_overlap.max():.3f}); the time step is too large or the impact too fast",
-            _int.ERR_NAN: "a non-finite (NaN) position",
-            _int.ERR_ESCAPED: "the grain left the drum",
+            _step.ERR_OVERLAP: f"an overlap beyond max_overlap = {self.max_overlap} of the smaller radius "
+                               f"(worst {self.block_max_overlap.max():.3f}); the time step is too large or the impact too fast",
+            _step.ERR_NAN: "a non-finite (NaN) position",
+            _step.ERR_ESCAPED: "the grain left the drum",
+            _step.ERR_BLOCKS: "a neighbour-list row reaches beyond the next block (an engine bug: please report)",
         }[code]
         raise SimulationError(f"step {self.steps}, t = {self.time:.6g} s: {where}: {cause}")
 
     # ---- measurements ------------------------------------------------------------------------
-    @property
-    def mass(self) -> np.ndarray:
-        return 1.0 / self.inv_mass
-
     def kinetic_energy(self, vel=None, omega=None) -> float:
         """Translational + rotational kinetic energy (J) of the given (default: half-step) velocities."""
         vel = self.vel if vel is None else vel
@@ -218,24 +338,28 @@ class System:
                      + 0.5 * np.sum(np.sum(omega**2, axis=1) / self.inv_inertia))
 
     def potential_energy(self) -> float:
-        """Elastic energy in all contacts, sum of k delta^2 / 2, plus gravitational energy (J)."""
+        """Elastic energy in all contacts, sum of k delta^2 / 2, plus gravitational energy (J).
+        Pairs are found with scipy's KD-tree, independently of the engine's neighbour list."""
         from scipy.spatial import cKDTree
 
         e = 0.0
         r = self.radius
+        sp = self.species.astype(np.int64)
         tree = cKDTree(self.pos)
         pairs = tree.query_pairs(2.0 * r.max(), output_type="ndarray")
         if len(pairs):
             i, j = pairs[:, 0], pairs[:, 1]
-            d = np.linalg.norm(self.pos[i] - self.pos[j], axis=1)
-            delta = r[i] + r[j] - d
-            reff = r[i] * r[j] / (r[i] + r[j])
+            delta = r[i] + r[j] - np.linalg.norm(self.pos[i] - self.pos[j], axis=1)
+            k = self.pair_const[2 * sp[i] + sp[j], _step.K]
             m = delta > 0
-            e += float(np.sum(0.5 * self.k0_over_r0 * reff[m] * delta[m] ** 2))
+            e += float(np.sum(0.5 * k[m] * delta[m] ** 2))
         rho = np.hypot(self.pos[:, 0], self.pos[:, 1])
-        for delta in (rho + r - self.drum_radius, r - self.pos[:, 2], self.pos[:, 2] + r - self.drum_length):
+        for row, delta in ((_step.CYLINDER_ROW, rho + r - self.drum_radius),
+                           (_step.CAP_ROW, r - self.pos[:, 2]),
+                           (_step.CAP_ROW, self.pos[:, 2] + r - self.drum_length)):
+            k = self.pair_const[row + sp, _step.K]
             m = delta > 0
-            e += float(np.sum(0.5 * self.k0_over_r0 * r[m] * delta[m] ** 2))
+            e += float(np.sum(0.5 * k[m] * delta[m] ** 2))
         g = np.asarray(self.gravity)
         e -= float(np.sum(self.mass * (self.pos @ g)))
         return e

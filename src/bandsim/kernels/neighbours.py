@@ -1,103 +1,217 @@
 """Neighbour list: cell sort plus a half Verlet list with a skin, apart from any force law.
 
 Grains are reordered by cell (z slowest) at every rebuild, so that neighbours sit close in memory
-and a contiguous block of indices is a slab of the drum (what the force passes' thread blocks use).
-The list holds, for each grain i, the grains j > i closer than R_i + R_j + skin. It stays valid
-until some grain has moved more than skin/2 since the build.
-"""
+and a contiguous range of indices is a slab of the drum. The list is compressed (CSR): row i,
+``nbr[row_start[i]:row_start[i+1]]``, holds the grains j > i closer than R_i + R_j + skin. Cells
+are one cutoff deep in y and z and a quarter of it along x, so the candidates lie within one
+cell in y and z and four along x. Cells that follow each other along x are contiguous in memory,
+so the search visits five contiguous index ranges (rows of nine cells along x) rather than cells
+one by one: the grain's own row from the grain on, and the four rows after it in memory order (a
+half stencil), so each pair is met once. Short rows matter: the setup of a range costs as much as
+a dozen candidates, and the thin cells cut the candidates by a quarter against cubic ones. The
+grid has empty padding cells on every side the stencil reaches, so no range needs a bounds check. The list stays valid until some grain has moved more
+than skin/2 since the build. All buffers are allocated by the caller: a rebuild allocates nothing.
 
+Blocks (the unit of parallel work, see step.py) are runs of whole z layers of cells, balanced by
+grain count. Their number depends on the grid only, never on the thread count, so the order of
+every floating-point sum, hence every result bit, is the same for any number of threads.
+"""
 
 import numpy as np
 from numba import njit, prange
 
+from .contact import JIT
 
-@njit(parallel=True, cache=True)
-def cell_index(pos, lo, cell_size, ncell):
-    """Linear cell index per grain, z slowest then y then x (ncell = (nx, ny, nz))."""
-    n = pos.shape[0]
-    out = np.empty(n, dtype=np.int64)
+# stencil reach in cells along x (cells a quarter cutoff long) and in y and z (one cutoff deep);
+# the grid is padded by as many empty cells
+REACH_X = 4
+REACH = 1
+# the rows of cells along x after a cell's own row, in memory order (z slowest, then y): (dy, dz)
+HALF_ROWS = np.array([(dy, 0) for dy in range(1, REACH + 1)]
+                     + [(dy, dz) for dz in range(1, REACH + 1) for dy in range(-REACH, REACH + 1)],
+                     dtype=np.int64)
+
+OK = 0
+ERR_CAPACITY = 1  # the list needs more slots than allocated: widen and rebuild
+ERR_BLOCKS = 2  # a row refers beyond the next block (cannot happen with whole-layer blocks)
+
+
+@njit(parallel=True, **JIT)
+def cell_index(xr, lo, cell_size, ncell, cells):
+    """cells[i] = linear cell of grain i, z slowest then y then x; cell_size = (along x, in y and
+    z). Grains outside the grid go to its border cells inside the padding (REACH_X cells on each
+    side in x, REACH in y and at the end in z)."""
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    for i in prange(n):
-        ix = min(max(int((pos[i, 0] - lo[0]) / cell_size), 0), nx - 1)
-        iy = min(max(int((pos[i, 1] - lo[1]) / cell_size), 0), ny - 1)
-        iz = min(max(int((pos[i, 2] - lo[2]) / cell_size), 0), nz - 1)
-        out[i] = (iz * ny + iy) * nx + ix
-    return out
+    inv_x = 1.0 / cell_size[0]
+    inv = 1.0 / cell_size[1]
+    for i in prange(xr.shape[0]):
+        ix = min(max(int((xr[i, 0] - lo[0]) * inv_x), REACH_X), nx - 1 - REACH_X)
+        iy = min(max(int((xr[i, 1] - lo[1]) * inv), REACH), ny - 1 - REACH)
+        iz = min(max(int((xr[i, 2] - lo[2]) * inv), 0), nz - 1 - REACH)
+        cells[i] = (iz * ny + iy) * nx + ix
 
 
-@njit(cache=True)
-def cell_starts(cells, n_cells):
-    """start[c] .. start[c+1] are the grains of cell c once sorted (counts need no sorting)."""
-    start = np.zeros(n_cells + 1, dtype=np.int64)
+@njit(**JIT)
+def counting_sort(cells, cell_start, cursor, order):
+    """Stable permutation ``order`` that sorts grains by cell (O(N + cells)); cell_start[c] ..
+    cell_start[c+1] are then the grains of cell c."""
+    cell_start[:] = 0
     for c in cells:
-        start[c + 1] += 1
-    for c in range(n_cells):
-        start[c + 1] += start[c]
-    return start
-
-
-@njit(cache=True)
-def sort_order(cells, n_cells):
-    """Stable permutation that sorts grains by cell (a counting sort, O(N + cells))."""
-    start = cell_starts(cells, n_cells)
-    order = np.empty(cells.size, dtype=np.int64)
+        cell_start[c + 1] += 1
+    for c in range(cell_start.size - 1):
+        cell_start[c + 1] += cell_start[c]
+    cursor[:] = cell_start
     for i in range(cells.size):
         c = cells[i]
-        order[start[c]] = i
-        start[c] += 1
-    return order
+        order[cursor[c]] = i
+        cursor[c] += 1
 
 
-@njit(parallel=True, cache=True)
-def gather_rows(a, order):
-    """a[:] = a[order] for a 1-, 2- or 3-D array, in parallel."""
-    tmp = a.copy()
-    for i in prange(a.shape[0]):
-        a[i] = tmp[order[i]]
+@njit(parallel=True, **JIT)
+def gather(src, order, dst):
+    """dst[i] = src[order[i]] (1-D arrays)."""
+    for i in prange(order.size):
+        dst[i] = src[order[i]]
 
 
-@njit(parallel=True, cache=True)
-def build_half_list(pos, radius, sorted_cells, start, ncell, skin, nbr, n_nbr):
-    """Fill nbr[i, :n_nbr[i]] with j > i within R_i + R_j + skin. Returns the largest count
-    needed; if it exceeds nbr.shape[1] the list is incomplete and must be rebuilt wider."""
-    n = pos.shape[0]
-    cap = nbr.shape[1]
-    nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    need = np.zeros(n, dtype=np.int64)
+@njit(parallel=True, **JIT)
+def gather_rows(src, order, dst):
+    """dst[i, :] = src[order[i], :] (2-D arrays)."""
+    for i in prange(order.size):
+        k = order[i]
+        for c in range(src.shape[1]):
+            dst[i, c] = src[k, c]
+
+
+@njit(inline="always", **JIT)
+def _scan_range(i, j0, j1, xr, skin, out, cnt):
+    xi, yi, zi, ri = xr[i, 0], xr[i, 1], xr[i, 2], xr[i, 3]
+    cap = out.size
+    for j in range(j0, j1):
+        dx = xi - xr[j, 0]
+        dy = yi - xr[j, 1]
+        dz = zi - xr[j, 2]
+        cut = ri + xr[j, 3] + skin
+        if dx * dx + dy * dy + dz * dz < cut * cut:
+            if cnt < cap:
+                out[cnt] = j
+            cnt += 1
+    return cnt
+
+
+@njit(inline="always", **JIT)
+def _scan_row(i, xr, cells, cell_start, ncell, skin, out):
+    """Write the neighbours j > i of grain i into out[:] (as far as it reaches); returns their
+    number (which may exceed out.size)."""
+    nx, ny = ncell[0], ncell[1]
+    c = cells[i]
+    # own row: from the grain on to REACH_X cells beyond
+    cnt = _scan_range(i, i + 1, cell_start[c + REACH_X + 1], xr, skin, out, 0)
+    for q in range(HALF_ROWS.shape[0]):
+        cc = c + (HALF_ROWS[q, 1] * ny + HALF_ROWS[q, 0]) * nx
+        cnt = _scan_range(i, cell_start[cc - REACH_X], cell_start[cc + REACH_X + 1], xr, skin,
+                          out, cnt)
+    return cnt
+
+
+@njit(parallel=True, **JIT)
+def build_half_list(xr, cells, cell_start, ncell, skin, row_tmp, row_start, nbr):
+    """Fill the CSR half list (row_start, nbr), one scan per grain into its row of row_tmp,
+    then compacted. Returns the number of slots needed, or -(widest row) when a row does not fit
+    in row_tmp; nothing usable is written if that, or the slot count, exceeds the buffers."""
+    n = xr.shape[0]
     for i in prange(n):
-        c = sorted_cells[i]
-        ix = c % nx
-        iy = (c // nx) % ny
-        iz = c // (nx * ny)
-        cnt = 0
-        xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
-        for dz in range(-1, 2):
-            jz = iz + dz
-            if jz < 0 or jz >= nz:
-                continue
-            for dy in range(-1, 2):
-                jy = iy + dy
-                if jy < 0 or jy >= ny:
-                    continue
-                for dx in range(-1, 2):
-                    jx = ix + dx
-                    if jx < 0 or jx >= nx:
-                        continue
-                    cc = (jz * ny + jy) * nx + jx
-                    if cc < c:
-                        continue  # only cells at or after ours: their grains have larger indices
-                    j0 = start[cc]
-                    if cc == c:
-                        j0 = i + 1
-                    for j in range(j0, start[cc + 1]):
-                        ddx = xi - pos[j, 0]
-                        ddy = yi - pos[j, 1]
-                        ddz = zi - pos[j, 2]
-                        cut = ri + radius[j] + skin
-                        if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
-                            if cnt < cap:
-                                nbr[i, cnt] = j
-                            cnt += 1
-        n_nbr[i] = min(cnt, cap)
-        need[i] = cnt
-    return need.max() if n > 0 else 0
+        row_start[i + 1] = _scan_row(i, xr, cells, cell_start, ncell, skin, row_tmp[i])
+    widest = 0
+    row_start[0] = 0
+    for i in range(n):
+        widest = max(widest, row_start[i + 1])
+        row_start[i + 1] += row_start[i]
+    if widest > row_tmp.shape[1]:
+        return -widest
+    need = row_start[n]
+    if need > nbr.size:
+        return need
+    for i in prange(n):
+        s0 = row_start[i]
+        for k in range(row_start[i + 1] - s0):
+            nbr[s0 + k] = row_tmp[i, k]
+    return need
+
+
+@njit(parallel=True, **JIT)
+def remap_pair_memory(order, row_start, nbr, ft, old_row_start, old_nbr, old_ft):
+    """Carry each contact's friction force (the solver's warm start) over to the new list.
+    order[i] is the old index of new grain i; a pair sits in the row of its lower index and its
+    force is the force on that grain, so it changes sign when the other grain becomes the row."""
+    for i in prange(order.size):
+        a = order[i]
+        for s in range(row_start[i], row_start[i + 1]):
+            b = order[nbr[s]]
+            row, other, sign = (a, b, 1.0) if a < b else (b, a, -1.0)
+            ft[s, 0] = 0.0
+            ft[s, 1] = 0.0
+            ft[s, 2] = 0.0
+            for q in range(old_row_start[row], old_row_start[row + 1]):
+                if old_nbr[q] == other:
+                    ft[s, 0] = sign * old_ft[q, 0]
+                    ft[s, 1] = sign * old_ft[q, 1]
+                    ft[s, 2] = sign * old_ft[q, 2]
+                    break
+
+
+def block_count(ncell) -> int:
+    """Fixed number of parallel blocks for a grid: one per four z layers (four cutoffs), at most
+    16, even when above one (the two colours of step.py then carry equal work). Depends on the
+    grid alone, never on the thread count."""
+    nb = max(1, min(16, (int(ncell[2]) - REACH) // (4 * REACH)))
+    return nb - nb % 2 if nb > 1 else 1
+
+
+@njit(**JIT)
+def assign_blocks(cell_start, ncell, block_start):
+    """Split the sorted grains into block_start.size - 1 runs of whole z layers, each at least
+    REACH layers deep (so that a row reaches into the next block at most), balanced by grain
+    count."""
+    nb = block_start.size - 1
+    layer = ncell[0] * ncell[1]
+    nz = ncell[2] - REACH  # the last REACH layers are padding
+    n = cell_start[cell_start.size - 1]
+    block_start[0] = 0
+    lz = 0  # first layer of the current block
+    for b in range(1, nb):
+        target = (b * n) // nb
+        lz = lz + REACH
+        while lz < nz - REACH * (nb - b) and cell_start[lz * layer] < target:
+            lz += 1
+        block_start[b] = cell_start[lz * layer]
+    block_start[nb] = n
+
+
+@njit(**JIT)
+def block_halos(block_start, row_start, nbr, defer_end):
+    """defer_end[b]: grains lo_b .. defer_end[b] - 1 of block b are read by rows of block b - 1
+    (its head). Returns ERR_BLOCKS if a row refers beyond the next block, else OK."""
+    nb = block_start.size - 1
+    defer_end[0] = block_start[0]
+    status = OK
+    for b in range(nb):
+        far = block_start[b]
+        for s in range(row_start[block_start[b]], row_start[block_start[b + 1]]):
+            far = max(far, nbr[s] + 1)
+        if b + 1 < nb:
+            defer_end[b + 1] = min(max(far, block_start[b + 1]), block_start[b + 2])
+        limit = block_start[b + 2] if b + 2 <= nb else block_start[nb]
+        if far > limit:
+            status = ERR_BLOCKS
+    return status
+
+
+@njit(**JIT)
+def widest_reach(row_start, nbr):
+    """Largest j - i over the list: how far ahead of a row its contributions land."""
+    far = 0
+    for i in range(row_start.size - 1):
+        for s in range(row_start[i], row_start[i + 1]):
+            far = max(far, nbr[s] - i)
+    return far
