@@ -1,10 +1,11 @@
 # Smoke study: the whole pipeline on tiny runs, a few minutes on 2 cores (tests/test_workflow.py).
 #   snakemake --cores 2 --configfile config/smoke.yaml
-# It replaces config/sweep.yaml entirely (not merged), so every key it needs is here.
+# It stands alone (base: null: not layered on config/sweep.yaml), so every key it needs is here.
 # 2 lengths x 2 contrasts x 2 seeds = 8 runs of 287 and 459 grains, 2 revolutions each
 # (~25,000 steps per revolution at dt_fraction 15): ~2.2e8 particle-steps in all (2 s of settling assumed), ~40 s of
 # simulation on 2 cores plus ~30 s of Numba compilation. Too small and short to segregate.
 
+base: null
 drum_lengths: [0.05, 0.08]   # m
 contrasts: [0.5, 1.0]        # mu_SS / mu_LL
 seeds: [1, 2]

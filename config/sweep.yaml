@@ -1,5 +1,10 @@
 # The default bandsim study: `snakemake --cores 2` (docs/study.md).
 #
+# A configuration given with --configfile that does not say `base:` is layered on this file
+# (docs/study.md, "Partial configurations"): e.g. a file holding only `seeds: [3, 4]` runs this
+# study with those seeds. This file itself stands alone:
+base: null
+#
 # The study is the full product drum_lengths x contrasts x seeds (here 2 x 2 x 2 = 8 runs), each
 # at results/runs/L<length in cm>cm_c<contrast>_s<seed>/ (e.g. L10cm_c0.50_s1). Checked against
 # workflow/schemas/sweep.schema.yaml, then run by run by bandsim.params.RunConfig, before any job.
@@ -43,9 +48,10 @@ contrasts: [0.5, 1.0]
 # Random seeds of the filling (integers >= 0); the paper: different seeds, different metastable states.
 seeds: [1, 2]
 
-# Every other run parameter: any key of bandsim.params.RunConfig except drum_length, mu_ss and
-# seed (set by the sweep). SI units. A key left out takes the engine default (the paper's value),
-# given in brackets.
+# Every other run parameter: any key of bandsim.params.RunConfig (docs/parameters.md) except
+# drum_length, mu_ss and seed (set by the sweep). SI units. A key left out takes the engine
+# default (the paper's value), given in brackets. threads, max_overlap and checkpoint_every_rev
+# change no result bit: they are runtime keys (changing them reruns nothing).
 run:
   mu_ll: 0.6               # large-large friction coefficient [0.5]; run C: 0.6
   mu_sw: 0.5               # small-wall friction [0.5]; run C: 0.5
@@ -66,7 +72,10 @@ run:
   # density (600 kg/m^3), small_volume_fraction (0.5), packing_fraction (0.58), gravity (9.81),
   # r0 (4e-3 m), k0 (400 N/m), gamma0 (0.012 kg/s), gamma_t (6 kg/s), stiffness_scale (1: softer
   # contacts, longer dt; see docs/accuracy.md), skin (null -> 0.4 R_S),
-  # settle_speed (0.01 m/s), settle_max_time (10 s), max_overlap (0.3), checkpoint_every_rev (null).
+  # settle_speed (0.01 m/s), settle_max_time (10 s), mu_cap_s / mu_cap_l (null -> mu_sw / mu_lw),
+  # caps_rotate (true), friction_solver (implicit), friction_sweeps (1), snapshot_revolutions
+  # (null), max_overlap (null -> derived from the drum's fastest impact), checkpoint_every_rev
+  # (null -> the study checkpoints every min(5, revolutions / 10) revolutions).
 
 # How the workflow estimates each simulation's resources (used by the SLURM profile; changing
 # them reruns nothing). runtime (min) = max(min_runtime_min, safety_factor x N x (steps +

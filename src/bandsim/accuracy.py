@@ -31,11 +31,59 @@ class Setting:
     skin_rs: float | None = None  # skin in units of R_S (None: engine default 0.4)
     stiffness_scale: float = 1.0
 
-    def overrides(self) -> dict:
+    def overrides(self, r_small: float | None = None) -> dict:
+        """RunConfig keys of this setting; the skin (m) is skin_rs x ``r_small`` (default: the
+        engine's R_S)."""
         d = {"dt_fraction": self.dt_fraction, "stiffness_scale": self.stiffness_scale}
         if self.skin_rs is not None:
-            d["skin"] = self.skin_rs * 2.4e-3
+            d["skin"] = self.skin_rs * (RunConfig().r_small if r_small is None else r_small)
         return d
+
+
+# Names settings_from_config gives: ndt<N>, ndt<N>_skin<S>, ndt<N>_stiff<s> (the workflow's wildcard).
+SETTING_PATTERN = r"ndt[0-9]+(_skin[0-9.e+-]+|_stiff[0-9.e+-]+)?"
+
+
+class AccuracyConfigError(ValueError):
+    """A bad accuracy settings file; the message names the key."""
+
+
+def load_config(path) -> dict:
+    """Read and check an accuracy settings file (bandsim/schemas/accuracy.schema.yaml, then the
+    base drum as a RunConfig and the reference as one of the settings); defaults filled in."""
+    from importlib.resources import files
+    from pathlib import Path
+
+    import yaml
+    from jsonschema import Draft202012Validator
+
+    from .params import ConfigError
+
+    path = Path(path)
+    if not path.is_file():
+        raise AccuracyConfigError(f"accuracy settings file {str(path)!r} does not exist")
+    try:
+        acc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise AccuracyConfigError(f"accuracy settings file {str(path)!r} is not valid YAML: {exc}") from None
+    schema = yaml.safe_load((files("bandsim") / "schemas" / "accuracy.schema.yaml").read_text())
+    errors = list(Draft202012Validator(schema).iter_errors(acc))
+    if errors:
+        where = lambda e: ".".join(str(p) for p in e.absolute_path) or "(top level)"  # noqa: E731
+        raise AccuracyConfigError(f"invalid accuracy settings {path}: "
+                                  + "; ".join(f"{where(e)}: {e.message}" for e in errors))
+    for key, spec in schema["properties"].items():
+        if "default" in spec:
+            acc.setdefault(key, spec["default"])
+    try:
+        RunConfig.from_dict(acc["base"])
+    except ConfigError as exc:
+        raise AccuracyConfigError(f"invalid accuracy settings {path}: base: {exc}") from None
+    names = [s.name for s in settings_from_config(acc)]
+    if acc["reference"] not in names:
+        raise AccuracyConfigError(f"invalid accuracy settings {path}: reference: {acc['reference']!r} is not "
+                                  f"one of the settings ({', '.join(names)})")
+    return acc
 
 
 def settings_from_config(acc: dict) -> list[Setting]:
@@ -92,7 +140,8 @@ def drum_run(setting: Setting, seed: int, base: dict) -> dict:
     from .runner import simulate
     from .system import SimulationError
 
-    cfg = RunConfig.from_dict({**base, **setting.overrides(), "seed": seed})
+    r_small = RunConfig.from_dict(base).r_small
+    cfg = RunConfig.from_dict({**base, **setting.overrides(r_small), "seed": seed})
     row = dict(setting=setting.name, seed=seed, dt_fraction=setting.dt_fraction,
                stiffness_scale=setting.stiffness_scale, skin_rs=setting.skin_rs,
                n_grains=cfg.n_small + cfg.n_large, revolutions=cfg.revolutions, dt=cfg.dt)

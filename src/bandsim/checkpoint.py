@@ -3,7 +3,8 @@
 A checkpoint file is an ``.npz`` archive followed by a 64-byte trailer ``BANDSIM-CKPT1`` + the
 SHA-256 of the archive, so truncation or corruption is detected on load. Writing goes to a
 temporary file in the same folder, is fsync'ed, then renamed; the previous checkpoint is kept as
-``state.prev.npz`` and used when the newest one is damaged.
+``state.prev.npz`` and used when the newest one is damaged. The state is ``System.state()``,
+taken back with ``System.load_state()``: the checkpoint keeps no list of fields of its own.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import writing
+
 MAGIC = b"BANDSIM-CKPT1\n"
 LATEST = "state.npz"
 PREVIOUS = "state.prev.npz"
@@ -26,14 +29,14 @@ class CheckpointError(RuntimeError):
 
 
 def _write_bytes(path: Path, data: bytes) -> None:
+    """Fill the temporary file (a seam for the full-disk test)."""
     with open(path, "wb") as fh:
         fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
 
 
 def save(directory, system, extra: dict, config_hash: str) -> Path:
-    """Write the system's state plus ``extra`` (JSON-able dict and arrays) atomically."""
+    """Write the system's state (``System.state()``) plus ``extra`` (JSON-able values and arrays)
+    atomically; the checkpoint it replaces is kept as PREVIOUS."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     arrays, meta = {}, {"config_hash": config_hash, "state_scalars": []}
@@ -53,23 +56,18 @@ def save(directory, system, extra: dict, config_hash: str) -> Path:
     np.savez(buf, **arrays)
     payload = buf.getvalue()
     data = payload + MAGIC + hashlib.sha256(payload).hexdigest().encode() + b"\n"
-    tmp = directory / f".{LATEST}.tmp"
     latest, previous = directory / LATEST, directory / PREVIOUS
+
+    def keep_previous():
+        if latest.exists():
+            os.replace(latest, previous)
+
     try:
-        _write_bytes(tmp, data)
+        with writing(latest, before_replace=keep_previous) as tmp:
+            _write_bytes(tmp, data)
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
         kept = f"; the last good checkpoint {latest} is intact" if latest.exists() else ""
         raise CheckpointError(f"could not write a checkpoint in {directory}: {exc.strerror or exc}{kept}") from exc
-    if latest.exists():
-        os.replace(latest, previous)
-    os.replace(tmp, latest)
-    try:
-        dfd = os.open(directory, os.O_RDONLY)
-        os.fsync(dfd)
-        os.close(dfd)
-    except OSError:
-        pass
     return latest
 
 
@@ -124,5 +122,7 @@ def restore(system, ck: dict) -> None:
 
 def clear(directory) -> None:
     directory = Path(directory)
-    for name in (LATEST, PREVIOUS, f".{LATEST}.tmp"):
+    for name in (LATEST, PREVIOUS):
         (directory / name).unlink(missing_ok=True)
+    for tmp in directory.glob(f".{LATEST}.*.tmp"):  # left by a kill during a write
+        tmp.unlink(missing_ok=True)

@@ -1,9 +1,11 @@
-"""The ``bandsim`` command: run, collide, bench, analyze.
+"""The ``bandsim`` command: run, collide, bench, params, analyze.
 
-Exit statuses: 0 success; 2 invalid input (config, arguments); 3 the simulation became
-unphysical (NaN, grain out of the drum, overlap beyond bound); 4 the bed did not settle;
-5 a checkpoint could not be written or belongs to another config; 75 interrupted by
-SIGTERM/SIGINT after writing a checkpoint (run the same command again to resume).
+Exit statuses: 0 success; 2 invalid input (a configuration or argument error, and only those);
+3 the engine stopped the simulation (NaN, grain out of the drum, overlap beyond the bound; the
+samples so far are in OUTPUT.partial.nc and the message says how to go on); 4 the bed did not
+settle; 5 a checkpoint could not be written or belongs to another config; 75 interrupted by
+SIGTERM/SIGINT after writing a checkpoint (run the same command again to resume). Any other
+error is a bug: it ends with a traceback (exit 1).
 """
 
 from __future__ import annotations
@@ -11,92 +13,27 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
-EXIT_INPUT = 2
-EXIT_UNPHYSICAL = 3
-EXIT_FILL = 4
-EXIT_CHECKPOINT = 5
-EXIT_INTERRUPTED = 75  # EX_TEMPFAIL: rerun to resume
+# The engine is imported inside each command, so that `bandsim --help` and `bandsim analyze`
+# start without Numba. Exit statuses: bandsim.runner.exit_status.
 
 
 def _print_json(obj) -> None:
     print(json.dumps(obj, indent=2, sort_keys=True))
 
 
-def _fail(msg: str, code: int) -> int:
-    print(f"bandsim: error: {msg}", file=sys.stderr)
-    return code
-
-
-def _slurm_threads() -> int | None:
-    """Inside a SLURM job the thread count follows the job's CPU allocation."""
-    import os
-
-    value = os.environ.get("SLURM_CPUS_PER_TASK")
-    if not value:
-        return None
-    try:
-        return max(1, int(value))
-    except ValueError:
-        raise ValueError(f"SLURM_CPUS_PER_TASK = {value!r} is not an integer") from None
-
-
-class _StopFlag:
-    """Turns SIGTERM / SIGINT into a polite request: the run checkpoints and exits 75."""
-
-    def __init__(self):
-        self.reason = None
-
-    def __call__(self):
-        return self.reason
-
-    def _handler(self, signum, frame):
-        import signal
-
-        self.reason = f"interrupted by {signal.Signals(signum).name}"
-
-    def installed(self):
-        import contextlib
-        import signal
-
-        @contextlib.contextmanager
-        def cm():
-            old = {s: signal.signal(s, self._handler) for s in (signal.SIGTERM, signal.SIGINT)}
-            try:
-                yield self
-            finally:
-                for s, h in old.items():
-                    signal.signal(s, h)
-
-        return cm()
-
-
 def cmd_run(args) -> int:
     from .params import RunConfig
-    from .runner import simulate
-    from .store import write_netcdf
+    from .runner import StopOnSignal, run_to_file, slurm_threads
 
     cfg = RunConfig.from_yaml(args.config)
-    threads = args.threads if args.threads is not None else _slurm_threads()
-    if threads is not None:
-        cfg = cfg.replace(threads=threads)
-    out = Path(args.output)
-    if out.suffix != ".nc":
-        raise ValueError(f"-o {out}: the output must be a netCDF file ending in .nc")
-    ckdir = Path(args.checkpoint_dir) if args.checkpoint_dir else out.with_name(out.name + ".checkpoint")
-    stop = _StopFlag()
-    with stop.installed():
-        ds = simulate(cfg, checkpoint_dir=ckdir, fresh=args.fresh, should_stop=stop)
-    write_netcdf(ds, out)
-    from .checkpoint import clear
-
-    clear(ckdir)
-    try:
-        ckdir.rmdir()
-    except OSError:
-        pass
-    print(f"wrote {out}: {ds.attrs['n_small']} small + {ds.attrs['n_large']} large grains, "
+    threads = args.threads if args.threads is not None else slurm_threads()
+    runtime = {k: v for k, v in (("max_overlap", args.max_overlap),
+                                 ("checkpoint_every_rev", args.checkpoint_every_rev)) if v is not None}
+    with StopOnSignal() as stop:
+        ds = run_to_file(cfg, args.output, threads=threads, checkpoint_dir=args.checkpoint_dir,
+                         fresh=args.fresh, should_stop=stop, runtime=runtime)
+    print(f"wrote {args.output}: {ds.attrs['n_small']} small + {ds.attrs['n_large']} large grains, "
           f"{float(ds.rotation[-1]):.2f} revolutions, {ds.attrs['particle_steps_per_s']:.3g} particle-steps/s",
           file=sys.stderr)
     return 0
@@ -106,8 +43,13 @@ def cmd_collide(args) -> int:
     from .collide import collide
     from .params import RunConfig
 
+    from .runner import ArgumentError
+
     cfg = RunConfig.from_yaml(args.config) if args.config else RunConfig()
-    res = collide(args.pair, args.speed, args.angle, args.spin, args.dt_fraction, cfg)
+    try:
+        res = collide(args.pair, args.speed, args.angle, args.spin, args.dt_fraction, cfg)
+    except ValueError as exc:  # collide checks its arguments before it computes anything
+        raise ArgumentError(str(exc)) from None
     if args.json:
         _print_json(res)
     else:
@@ -127,12 +69,28 @@ def cmd_bench(args) -> int:
     else:
         extra = {} if args.dt_fraction is None else {"dt_fraction": args.dt_fraction}
         cfg = bench_config(args.grains, threads=args.threads or 1, **extra)
+    from .runner import check_threads
+
+    check_threads(cfg.threads)
     res = bench(cfg, args.steps)
     if args.json:
         _print_json(res)
     else:
         print(f"{res['n_grains']} grains, {res['threads']} thread(s): "
               f"{res['particle_steps_per_s']:.3g} particle-steps/s ({res['wall_s']:.2f} s for {res['steps']} steps)")
+    return 0
+
+
+def cmd_params(args) -> int:
+    from .params import PARAMETERS, json_schema_properties, markdown_table
+
+    if args.format == "markdown":
+        print(markdown_table(), end="")
+    elif args.format == "schema":
+        _print_json({"type": "object", "additionalProperties": False, "properties": json_schema_properties()})
+    else:
+        for p in PARAMETERS.values():
+            print(f"{p.name:22s} {p.default_text():28s} {p.unit or '-':8s} {p.doc}")
     return 0
 
 
@@ -157,14 +115,24 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run one simulation from a YAML config and write its netCDF file")
-    r.add_argument("config", help="YAML run configuration (keys: see docs/config.md)")
+    r.add_argument("config", help="YAML run configuration (keys: docs/parameters.md, `bandsim params`)")
     r.add_argument("-o", "--output", required=True, help="output netCDF file (.nc)")
     r.add_argument("--checkpoint-dir", help="where checkpoints go (default: OUTPUT.checkpoint/ beside the "
                    "output); a checkpoint there is resumed")
     r.add_argument("--fresh", action="store_true", help="discard any checkpoint and start over")
     r.add_argument("--threads", type=int,
                    help="Numba threads (overrides the config; default inside SLURM: SLURM_CPUS_PER_TASK)")
+    r.add_argument("--max-overlap", type=float, metavar="FRACTION",
+                   help="overlap bound, a fraction of the smaller radius (overrides the config; changes no "
+                   "result bit, so a stopped run resumes with it)")
+    r.add_argument("--checkpoint-every-rev", type=float, metavar="REV",
+                   help="checkpoint interval in revolutions (overrides the config; changes no result bit)")
     r.set_defaults(func=cmd_run)
+
+    q = sub.add_parser("params", help="the run parameters: key, default, unit, meaning (docs/parameters.md)")
+    q.add_argument("--format", choices=["text", "markdown", "schema"], default="text",
+                   help="text (default), the markdown table of docs/parameters.md, or the JSON schema")
+    q.set_defaults(func=cmd_params)
 
     c = sub.add_parser("collide", help="one binary or wall impact without gravity, against theory")
     c.add_argument("--pair", required=True, choices=["SS", "SL", "LL", "SW", "LW"])
@@ -193,26 +161,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .checkpoint import CheckpointError
-    from .fill import FillError
-    from .params import ConfigError
-    from .runner import Interrupted
-    from .system import SimulationError
+    from .runner import exit_status
 
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, ValueError, FileNotFoundError) as exc:
-        return _fail(str(exc), EXIT_INPUT)
-    except SimulationError as exc:
-        return _fail(f"simulation stopped: {exc}; no output was written", EXIT_UNPHYSICAL)
-    except FillError as exc:
-        return _fail(f"filling failed: {exc}; no output was written", EXIT_FILL)
-    except CheckpointError as exc:
-        return _fail(f"{exc}; no output was written", EXIT_CHECKPOINT)
-    except Interrupted as exc:
-        print(f"bandsim: {exc}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except Exception as exc:
+        code, message = exit_status(exc)
+        if code is None:
+            raise
+        print(f"bandsim: {message}", file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":

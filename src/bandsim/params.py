@@ -1,5 +1,11 @@
 """Run parameters and the constants derived from them: the one typed place.
 
+Every parameter is defined once, in ``RunConfig`` below: type, unit, default, allowed range and
+one line of meaning (``param(...)``). From that single table come the validation
+(``RunConfig.from_dict``), the JSON schema of the ``run:`` part of a study file
+(``json_schema_properties``), the parameter table of docs/parameters.md (``markdown_table``) and
+the set of keys that change no result bit (``BIT_NEUTRAL``).
+
 Every default is the value of Taberlet, Losert & Richard (2004), SI units throughout.
 Stiffness scaling: the paper prints k_ij = k0 R0/Reff, a misprint (see docs/physics.md);
 bandsim uses k_ij = k0 Reff/R0 and gamma_ij = gamma0 (Reff/R0)^2, which keeps the
@@ -12,59 +18,135 @@ import dataclasses
 import hashlib
 import json
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
 SPECIES_SMALL = 0
 SPECIES_LARGE = 1
+# indices of mu_matrix(): the two species, then the cylinder wall and the end caps
+MU_CYLINDER = 2
+MU_CAPS = 3
 PAIR_TYPES = ("SS", "SL", "LL", "SW", "LW")
+FRICTION_SOLVERS = ("implicit", "explicit")
+
+# Whether the thread count changes result bits. The engine is being made bit-identical for any
+# thread count; once the lead confirms it, flip this to True: threads then leave the checkpoint's
+# config hash and the study's checkpoint names, and a run may resume with another thread count.
+THREADS_BIT_NEUTRAL = False
+
+# Explicit integration of the normal spring-dashpot is stable for omega0*dt < 2 (pi/dt_fraction < 2,
+# dt_fraction > pi/2); accuracy needs far more. 5 is the coarsest the accuracy study examines.
+MIN_DT_FRACTION = 5.0
+
+# The derived overlap bound (max_overlap: null): margin on the largest overlap the drum's fastest
+# impact gives, and the ceiling beyond which the contact geometry itself breaks down.
+OVERLAP_MARGIN = 1.5
+OVERLAP_CEILING = 0.9
 
 
 class ConfigError(ValueError):
     """A run configuration that cannot run; the message names key, value and allowed range."""
 
 
-# name: (lower, upper, lower_inclusive, upper_inclusive); None = unbounded
-_RANGES: dict[str, tuple] = {
-    "r_small": (0.0, 1.0, False, True),
-    "r_large": (0.0, 1.0, False, True),
-    "density": (0.0, 1e5, False, True),
-    "small_volume_fraction": (0.0, 1.0, False, False),
-    "n_grains": (2, 10**8, True, True),
-    "fill_fraction": (0.10, 0.50, True, True),
-    "packing_fraction": (0.3, 0.74, True, True),
-    "drum_radius": (0.0, 100.0, False, True),
-    "drum_length": (0.0, 1000.0, False, True),
-    "rotation_rate": (0.0, 10.0, True, True),
-    "gravity": (0.0, 1000.0, True, True),
-    "r0": (0.0, 1.0, False, True),
-    "k0": (0.0, 1e12, False, True),
-    "gamma0": (0.0, 1e6, True, True),
-    "gamma_t": (0.0, 1e9, True, True),
-    "stiffness_scale": (0.01, 100.0, True, True),
-    "mu_ss": (0.0, 10.0, True, True),
-    "mu_ll": (0.0, 10.0, True, True),
-    "mu_sl": (0.0, 10.0, True, True),
-    "mu_sw": (0.0, 10.0, True, True),
-    "mu_lw": (0.0, 10.0, True, True),
-    "dt_fraction": (0.0, 1e6, False, True),
-    "skin": (0.0, 1.0, False, True),
-    "revolutions": (0.0, 1e6, True, True),
-    "sample_every_rev": (0.0, 1e6, False, True),
-    "slice_width": (0.0, 1000.0, False, True),
-    "settle_speed": (0.0, 1e3, False, True),
-    "settle_max_time": (0.0, 1e6, False, True),
-    "max_overlap": (0.0, 1.0, False, False),
-    "seed": (0, 2**63 - 1, True, True),
-    "threads": (1, 1024, True, True),
-    "checkpoint_every_rev": (0.0, 1e6, False, True),
-}
+# ---- the parameter table ------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Param:
+    """One parameter: what validation, the schema and the docs need to know about it."""
 
-# Explicit integration of the normal spring-dashpot is stable for omega0*dt < 2 (pi/dt_fraction < 2,
-# dt_fraction > pi/2); accuracy needs far more. 5 is the coarsest the accuracy study examines.
-MIN_DT_FRACTION = 5.0
+    name: str
+    kind: str  # "float", "int", "bool", "choice" (one of ``choices``), "floats" (list of floats)
+    default: object
+    unit: str
+    doc: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_inc: bool = True
+    hi_inc: bool = True
+    nullable: bool = False
+    null_means: str = ""  # what None stands for ("" for a nullable key: nothing)
+    choices: tuple = ()
+    bit_neutral: bool = False  # changes no result bit (left out of the config hash)
+
+    def range_text(self) -> str:
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        parts = []
+        if self.lo is not None:
+            parts.append(f"{'>=' if self.lo_inc else '>'} {self.lo:g}")
+        if self.hi is not None:
+            parts.append(f"{'<=' if self.hi_inc else '<'} {self.hi:g}")
+        text = " and ".join(parts) if parts else "any finite number"
+        if self.kind == "floats":
+            text = f"a list of numbers, each {text}"
+        if self.kind == "int":
+            text = f"an integer {text}"
+        return text
+
+    def in_range(self, value) -> bool:
+        v = float(value)
+        if not math.isfinite(v):
+            return False
+        if self.lo is not None and (v < self.lo if self.lo_inc else v <= self.lo):
+            return False
+        if self.hi is not None and (v > self.hi if self.hi_inc else v >= self.hi):
+            return False
+        return True
+
+    def json_schema(self) -> dict:
+        """JSON-schema (draft 2020-12) of this parameter's value."""
+        bounds = {}
+        if self.lo is not None:
+            bounds["minimum" if self.lo_inc else "exclusiveMinimum"] = self.lo
+        if self.hi is not None:
+            bounds["maximum" if self.hi_inc else "exclusiveMaximum"] = self.hi
+        base = {"float": "number", "int": "integer", "bool": "boolean", "choice": "string",
+                "floats": "array"}[self.kind]
+        out: dict = {"type": [base, "null"] if self.nullable else base}
+        if self.kind in ("float", "int"):
+            out.update(bounds)
+        elif self.kind == "choice":
+            out["enum"] = list(self.choices) + ([None] if self.nullable else [])
+        elif self.kind == "floats":
+            out["items"] = {"type": "number", **bounds}
+        out["description"] = self.description()
+        return out
+
+    def default_text(self) -> str:
+        if self.default is None:
+            return f"null ({self.null_means})" if self.null_means else "null"
+        if isinstance(self.default, bool):
+            return str(self.default).lower()
+        if isinstance(self.default, str):
+            return self.default
+        return f"{self.default:g}" if isinstance(self.default, float) else str(self.default)
+
+    def description(self) -> str:
+        unit = f" ({self.unit})" if self.unit and self.unit != "1" else ""
+        return f"{self.doc}{unit}; default {self.default_text()}; allowed: {self.range_text()}"
+
+
+def _range(text: str) -> dict:
+    """'(0, 1]' -> lo=0, hi=1, lo_inc=False, hi_inc=True; 'inf' or '' for no bound."""
+    lo_inc, hi_inc = text[0] == "[", text[-1] == "]"
+    lo, hi = (s.strip() for s in text[1:-1].split(","))
+    return dict(lo=None if lo in ("", "-inf") else float(lo), hi=None if hi in ("", "inf") else float(hi),
+                lo_inc=lo_inc, hi_inc=hi_inc)
+
+
+def param(default, unit: str, doc: str, allowed: str | None = None, *, kind: str | None = None,
+          null_means: str = "", choices=(), bit_neutral: bool = False, nullable: bool | None = None):
+    """A RunConfig field with its parameter description (see Param)."""
+    if kind is None:
+        kind = ("bool" if isinstance(default, bool) else "int" if isinstance(default, int)
+                else "choice" if isinstance(default, str) else "float")
+    spec = Param(name="", kind=kind, default=default, unit=unit, doc=doc,
+                 nullable=(default is None) if nullable is None else nullable, null_means=null_means,
+                 choices=tuple(choices), bit_neutral=bit_neutral, **(_range(allowed) if allowed else {}))
+    return dataclasses.field(default=default, metadata={"param": spec})
 
 
 @dataclass(frozen=True)
@@ -72,60 +154,80 @@ class RunConfig:
     """One simulation. Units: m, kg, s; rotation_rate in revolutions per second."""
 
     # grains
-    r_small: float = 2.4e-3  # R_S (m)
-    r_large: float | None = None  # R_L (m); None -> 2 R_S
-    density: float = 600.0  # rho (kg/m^3), both species
-    small_volume_fraction: float = 0.5  # share of the grains' solid volume that is small beads
-    n_grains: int | None = None  # total grains; None -> from fill_fraction
-    fill_fraction: float = 0.20  # share of the drum volume taken by the settled bed
-    packing_fraction: float = 0.58  # solid fraction of the settled bed (used with fill_fraction)
+    r_small: float = param(2.4e-3, "m", "R_S, radius of the small beads", "(0, 1]")
+    r_large: float | None = param(None, "m", "R_L, radius of the large beads", "(0, 1]", kind="float",
+                                  null_means="2 R_S")
+    density: float = param(600.0, "kg/m^3", "rho, density of both species", "(0, 1e5]")
+    small_volume_fraction: float = param(0.5, "1", "share of the grains' solid volume that is small beads",
+                                         "(0, 1)")
+    n_grains: int | None = param(None, "grains", "total number of grains (overrides fill_fraction)",
+                                 "[2, 1e8]", kind="int", null_means="from fill_fraction")
+    fill_fraction: float = param(0.20, "1", "share of the drum volume taken by the settled bed", "[0.1, 0.5]")
+    packing_fraction: float = param(0.58, "1", "solid fraction of the settled bed (with fill_fraction)",
+                                    "[0.3, 0.74]")
     # drum
-    drum_radius: float | None = None  # R_d (m); None -> 40 R_S
-    drum_length: float = 0.40  # l (m); run B/C: 40 cm
-    rotation_rate: float = 0.5  # rev/s about the horizontal z axis
-    gravity: float = 9.81  # m/s^2, along -y
+    drum_radius: float | None = param(None, "m", "R_d, drum radius", "(0, 100]", kind="float",
+                                      null_means="40 R_S")
+    drum_length: float = param(0.40, "m", "l, drum length (runs B, C: 0.4 m)", "(0, 10]")
+    rotation_rate: float = param(0.5, "rev/s", "drum rotation rate about the horizontal z axis", "(0, 10]")
+    caps_rotate: bool = param(True, "", "whether the end caps turn with the cylinder (false: caps at rest)")
+    gravity: float = param(9.81, "m/s^2", "g, along -y", "[0, 1000]")
     # contact law
-    r0: float = 4e-3  # R0 (m)
-    k0: float = 400.0  # k0 (N/m)
-    gamma0: float = 0.012  # gamma0 (kg/s)
-    gamma_t: float = 6.0  # tangential regularisation (kg/s)
-    # shortcut (off = 1): k0 -> s k0 and gamma0 -> sqrt(s) gamma0, which keeps every restitution
-    # coefficient and scales the collision time (hence dt) by 1/sqrt(s); see docs/accuracy.md
-    stiffness_scale: float = 1.0
-    mu_ss: float = 0.5
-    mu_ll: float = 0.5
-    mu_sl: float | None = None  # None -> (mu_ss + mu_ll)/2
-    mu_sw: float = 0.5
-    mu_lw: float = 0.5
+    r0: float = param(4e-3, "m", "R0, reference radius of the contact law", "(0, 1]")
+    k0: float = param(400.0, "N/m", "k0, normal stiffness at Reff = R0", "(0, 1e12]")
+    gamma0: float = param(0.012, "kg/s", "gamma0, normal damping at Reff = R0", "[0, 1e6]")
+    gamma_t: float = param(6.0, "kg/s", "gamma_t, tangential regularisation of the friction law", "[0, 1e9]")
+    # k0 -> s k0 and gamma0 -> sqrt(s) gamma0: keeps every e, scales t_c (hence dt) by 1/sqrt(s)
+    stiffness_scale: float = param(1.0, "1", "stiffness shortcut s: k0 -> s k0, gamma0 -> sqrt(s) gamma0 "
+                                   "(docs/accuracy.md)", "[0.01, 100]")
+    mu_ss: float = param(0.5, "1", "small-small friction coefficient", "[0, 10]")
+    mu_ll: float = param(0.5, "1", "large-large friction coefficient", "[0, 10]")
+    mu_sl: float | None = param(None, "1", "small-large friction coefficient", "[0, 10]", kind="float",
+                                null_means="(mu_ss + mu_ll)/2")
+    mu_sw: float = param(0.5, "1", "small bead - cylinder wall friction coefficient", "[0, 10]")
+    mu_lw: float = param(0.5, "1", "large bead - cylinder wall friction coefficient", "[0, 10]")
+    mu_cap_s: float | None = param(None, "1", "small bead - end cap friction coefficient", "[0, 10]",
+                                   kind="float", null_means="mu_sw")
+    mu_cap_l: float | None = param(None, "1", "large bead - end cap friction coefficient", "[0, 10]",
+                                   kind="float", null_means="mu_lw")
+    friction_solver: str = param("implicit", "", "tangential force: 'implicit' (bandsim's solve) or "
+                                 "'explicit' (from the current sliding velocity, as LAMMPS; cross-check only)",
+                                 choices=FRICTION_SOLVERS)
+    friction_sweeps: int = param(1, "sweeps", "Jacobi sweeps of the implicit friction solve per step", "[1, 10]")
     # integration
-    dt_fraction: float = 30.0  # N_dt: dt = (shortest collision time)/N_dt
-    skin: float | None = None  # neighbour-list skin (m); None -> 0.4 R_S
+    dt_fraction: float = param(30.0, "1", "N_dt: dt = (shortest collision time) / N_dt; "
+                               f"at least {MIN_DT_FRACTION:g} (stability)", "(0, 1e6]")
+    skin: float | None = param(None, "m", "neighbour-list skin", "(0, 1]", kind="float", null_means="0.4 R_S")
     # run
-    revolutions: float = 2.0  # revolutions after rotation starts
-    sample_every_rev: float = 0.1  # sampling interval (revolutions)
-    slice_width: float | None = None  # axial slice width (m); None -> 2 R_L
-    settle_speed: float = 0.01  # settled when total KE < (1/2) M_total settle_speed^2 (m/s)
-    settle_max_time: float = 10.0  # give up settling after this simulated time (s)
-    max_overlap: float = 0.3  # stop when an overlap exceeds this fraction of the smaller radius
-    seed: int = 1
-    threads: int = 1
-    checkpoint_every_rev: float | None = None  # None: no checkpoints
+    revolutions: float = param(2.0, "rev", "revolutions simulated after rotation starts", "[0, 1e6]")
+    sample_every_rev: float = param(0.1, "rev", "sampling interval of the observables", "(0, 1e6]")
+    slice_width: float | None = param(None, "m", "axial slice width", "(0, 1000]", kind="float",
+                                      null_means="2 R_L")
+    snapshot_revolutions: tuple | None = param(None, "rev", "revolutions at which to store every grain's "
+                                               "position (the nearest sample each)", "[0, 1e6]", kind="floats",
+                                               null_means="no snapshots")
+    settle_speed: float = param(0.01, "m/s", "settled when total KE < (1/2) M_total settle_speed^2", "(0, 1e3]")
+    settle_max_time: float = param(10.0, "s", "give up settling after this simulated time", "(0, 1e6]")
+    max_overlap: float | None = param(None, "1", "stop when an overlap exceeds this fraction of the smaller "
+                                      "radius", "(0, 1)", kind="float", bit_neutral=True,
+                                      null_means="min(0.9, 1.5 x the overlap of an impact at sqrt(4 g R_d) + 2 pi f R_d)")
+    seed: int = param(1, "", "random seed of the filling", f"[0, {2**63 - 1}]")
+    threads: int = param(1, "threads", "Numba threads", "[1, 1024]", bit_neutral=THREADS_BIT_NEUTRAL)
+    checkpoint_every_rev: float | None = param(None, "rev", "checkpoint interval", "(0, 1e6]", kind="float",
+                                               bit_neutral=True, null_means="checkpoints only on SIGTERM/SIGINT")
 
     # ---- construction -------------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict | None) -> "RunConfig":
         """Validate a mapping (e.g. parsed YAML) and build a config; raises ConfigError."""
         data = dict(data or {})
-        known = {f.name: f for f in fields(cls)}
-        unknown = sorted(set(data) - set(known))
+        unknown = sorted(set(data) - set(PARAMETERS), key=str)
         if unknown:
             raise ConfigError(
                 f"unknown key {unknown[0]!r} (value {data[unknown[0]]!r}); allowed keys: "
-                + ", ".join(sorted(known))
+                + ", ".join(sorted(PARAMETERS))
             )
-        clean = {}
-        for name, value in data.items():
-            clean[name] = _check_type(name, value, known[name])
+        clean = {name: _check_type(PARAMETERS[name], value) for name, value in data.items()}
         cfg = cls(**clean)
         cfg.validate()
         return cfg
@@ -149,7 +251,8 @@ class RunConfig:
         return RunConfig.from_dict({**self.to_dict(), **changes})
 
     def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """Every key as given (None where a default is derived); plain YAML/JSON types."""
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
 
     def resolved(self) -> dict:
         """Every parameter with the None defaults filled in (what the run actually uses)."""
@@ -158,17 +261,19 @@ class RunConfig:
             r_large=self.R_L,
             drum_radius=self.R_d,
             mu_sl=self.mu_SL,
+            mu_cap_s=self.mu_cap_S,
+            mu_cap_l=self.mu_cap_L,
             skin=self.skin_m,
             slice_width=self.slice_width_m,
             n_grains=self.n_small + self.n_large,
+            max_overlap=self.max_overlap_bound,
         )
         return d
 
     def config_hash(self) -> str:
-        """SHA-256 of every resolved parameter that changes the result's bits (threads included;
-        the checkpoint cadence excluded): a checkpoint resumes only the run it came from."""
-        d = self.resolved()
-        d.pop("checkpoint_every_rev")
+        """SHA-256 of every resolved parameter that changes the result's bits (the BIT_NEUTRAL keys
+        left out): a checkpoint resumes only the run it came from, with any bit-neutral change."""
+        d = {k: v for k, v in self.resolved().items() if k not in BIT_NEUTRAL}
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
     # ---- validation -----------------------------------------------------------------------
@@ -180,17 +285,16 @@ class RunConfig:
                               "check radii, density, k0 and gamma0 for extreme values") from None
 
     def _validate(self) -> None:
-        for name, (lo, hi, lo_inc, hi_inc) in _RANGES.items():
-            value = getattr(self, name)
-            if value is None:
+        for p in PARAMETERS.values():
+            value = getattr(self, p.name)
+            if value is None or p.kind in ("bool", "choice"):
+                if p.kind == "choice" and value is not None and value not in p.choices:
+                    raise ConfigError(f"{p.name} = {value!r} is not allowed; allowed: {p.range_text()}")
                 continue
-            bad = (
-                not math.isfinite(float(value))
-                or (lo is not None and (value < lo if lo_inc else value <= lo))
-                or (hi is not None and (value > hi if hi_inc else value >= hi))
-            )
-            if bad:
-                raise ConfigError(f"{name} = {value!r} is out of range; allowed: {_range_text(name)}")
+            for k, v in enumerate(value if p.kind == "floats" else [value]):
+                if not p.in_range(v):
+                    where = f"{p.name}[{k}]" if p.kind == "floats" else p.name
+                    raise ConfigError(f"{where} = {v!r} is out of range; allowed: {p.range_text()}")
         if self.R_L <= self.r_small:
             raise ConfigError(
                 f"r_large = {self.R_L!r} must be larger than r_small = {self.r_small!r} (R_L > R_S)"
@@ -215,6 +319,12 @@ class RunConfig:
                 f"slice_width = {self.slice_width_m!r} exceeds drum_length = {self.drum_length!r}; "
                 f"allowed: 0 < slice_width <= drum_length"
             )
+        for k, rev in enumerate(self.snapshot_revolutions or ()):
+            if rev > self.revolutions + 1e-9:
+                raise ConfigError(
+                    f"snapshot_revolutions[{k}] = {rev!r} lies beyond the run's end; allowed: "
+                    f"0 <= snapshot revolution <= revolutions = {self.revolutions!r}"
+                )
         if self.n_small < 1 or self.n_large < 1:
             raise ConfigError(
                 f"the config gives N_S = {self.n_small}, N_L = {self.n_large}: both species need at least one "
@@ -240,7 +350,7 @@ class RunConfig:
                 f"of the drum volume; allowed: at most 50 % (paper: 20-50 %)"
             )
 
-    # ---- derived geometry and counts ---------------------------------------------------------
+    # ---- resolved parameters (the None defaults filled in) -------------------------------------
     @property
     def R_L(self) -> float:
         return 2.0 * self.r_small if self.r_large is None else float(self.r_large)
@@ -254,6 +364,16 @@ class RunConfig:
         return 0.5 * (self.mu_ss + self.mu_ll) if self.mu_sl is None else float(self.mu_sl)
 
     @property
+    def mu_cap_S(self) -> float:
+        """Small bead - end cap friction (mu_cap_s, default mu_sw)."""
+        return float(self.mu_sw) if self.mu_cap_s is None else float(self.mu_cap_s)
+
+    @property
+    def mu_cap_L(self) -> float:
+        """Large bead - end cap friction (mu_cap_l, default mu_lw)."""
+        return float(self.mu_lw) if self.mu_cap_l is None else float(self.mu_cap_l)
+
+    @property
     def skin_m(self) -> float:
         return 0.4 * self.r_small if self.skin is None else float(self.skin)
 
@@ -261,6 +381,32 @@ class RunConfig:
     def slice_width_m(self) -> float:
         return 2.0 * self.R_L if self.slice_width is None else float(self.slice_width)
 
+    @property
+    def max_overlap_bound(self) -> float:
+        """The overlap (fraction of the smaller radius) beyond which a run stops: max_overlap, or
+        when null min(OVERLAP_CEILING, OVERLAP_MARGIN x impact_overlap)."""
+        if self.max_overlap is not None:
+            return float(self.max_overlap)
+        return min(OVERLAP_CEILING, OVERLAP_MARGIN * self.impact_overlap)
+
+    @property
+    def impact_speed(self) -> float:
+        """Fastest impact the drum allows (m/s): free fall across the diameter, sqrt(2 g 2 R_d),
+        plus the wall speed 2 pi f R_d."""
+        return math.sqrt(4.0 * self.gravity * self.R_d) + self.omega_drum * self.R_d
+
+    @property
+    def impact_overlap(self) -> float:
+        """Largest overlap at impact_speed over the pair types, as a fraction of the pair's smaller
+        radius: v sqrt(m_eff/k) / R_min (the undamped spring's amplitude)."""
+        rmin = self._pair_min_radius()
+        worst = 0.0
+        for name, (reff, meff) in self._pair_geometry().items():
+            k, _ = self.pair_stiffness(reff)
+            worst = max(worst, self.impact_speed * math.sqrt(meff / k) / rmin[name])
+        return worst
+
+    # ---- derived geometry and counts ---------------------------------------------------------
     @property
     def drum_volume(self) -> float:
         return math.pi * self.R_d**2 * self.drum_length
@@ -304,6 +450,17 @@ class RunConfig:
         solid = self.n_small * self.grain_volume_small + self.n_large * self.grain_volume_large
         return solid / self.packing_fraction
 
+    def slice_edges(self) -> np.ndarray:
+        """Edges of the axial slices (m): as many whole slices of about slice_width as fit in l."""
+        n = max(1, int(round(self.drum_length / self.slice_width_m)))
+        return np.linspace(0.0, self.drum_length, n + 1)
+
+    def cap_gap_edges(self) -> np.ndarray:
+        """Edges of the surface-gap bins at an end cap (m): width R_S/4 from 0 to 2 R_L."""
+        width = 0.25 * self.r_small
+        n = int(math.ceil(2.0 * self.R_L / width - 1e-9))
+        return width * np.arange(n + 1)
+
     @property
     def k0_eff(self) -> float:
         """k0 after the stiffness shortcut (N/m)."""
@@ -331,6 +488,11 @@ class RunConfig:
             "LW": (rl, ml),
         }
 
+    def _pair_min_radius(self) -> dict[str, float]:
+        """The smaller radius of each pair type (the engine's overlaps are fractions of it)."""
+        rs, rl = self.r_small, self.R_L
+        return {"SS": rs, "SL": rs, "LL": rl, "SW": rs, "LW": rl}
+
     def pair_stiffness(self, reff: float) -> tuple[float, float]:
         """k_ij = k0 Reff/R0 (N/m) and gamma_ij = gamma0 (Reff/R0)^2 (kg/s), shortcut included."""
         return self.k0_eff * reff / self.r0, self.gamma0_eff * (reff / self.r0) ** 2
@@ -356,14 +518,41 @@ class RunConfig:
         return self.collision_time / self.dt_fraction
 
     def mu_matrix(self) -> np.ndarray:
-        """mu[i, j] for species i, j in {S=0, L=1, wall=2}."""
-        m = np.empty((3, 3))
+        """mu[i, j], i, j in {S = 0, L = 1, cylinder wall = MU_CYLINDER = 2, end caps = MU_CAPS = 3};
+        wall-wall entries are 0."""
+        m = np.zeros((4, 4))
         m[0, 0], m[1, 1] = self.mu_ss, self.mu_ll
         m[0, 1] = m[1, 0] = self.mu_SL
-        m[0, 2] = m[2, 0] = self.mu_sw
-        m[1, 2] = m[2, 1] = self.mu_lw
-        m[2, 2] = 0.0
+        m[0, MU_CYLINDER] = m[MU_CYLINDER, 0] = self.mu_sw
+        m[1, MU_CYLINDER] = m[MU_CYLINDER, 1] = self.mu_lw
+        m[0, MU_CAPS] = m[MU_CAPS, 0] = self.mu_cap_S
+        m[1, MU_CAPS] = m[MU_CAPS, 1] = self.mu_cap_L
         return m
+
+
+# The table, by name (RunConfig's field order), and the keys that change no result bit.
+PARAMETERS: dict[str, Param] = {
+    f.name: dataclasses.replace(f.metadata["param"], name=f.name) for f in fields(RunConfig)
+}
+BIT_NEUTRAL: frozenset[str] = frozenset(name for name, p in PARAMETERS.items() if p.bit_neutral)
+
+
+def json_schema_properties(exclude=()) -> dict:
+    """JSON-schema ``properties`` of every run parameter (for the ``run:`` part of a study file)."""
+    return {name: p.json_schema() for name, p in PARAMETERS.items() if name not in exclude}
+
+
+def markdown_table() -> str:
+    """The parameter table of docs/parameters.md (`bandsim params --markdown` writes it)."""
+    rows = ["| key | type | unit | default | allowed | meaning | changes results |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for p in PARAMETERS.values():
+        kind = {"floats": "list of floats", "choice": "string"}.get(p.kind, p.kind)
+        if p.nullable:
+            kind += " or null"
+        rows.append(f"| `{p.name}` | {kind} | {p.unit or '–'} | {p.default_text()} | {p.range_text()} | "
+                    f"{p.doc} | {'no' if p.bit_neutral else 'yes'} |")
+    return "\n".join(rows) + "\n"
 
 
 def spring_dashpot(k: float, gamma: float, m_eff: float) -> dict[str, float]:
@@ -396,36 +585,42 @@ def spring_dashpot(k: float, gamma: float, m_eff: float) -> dict[str, float]:
     )
 
 
-def _range_text(name: str) -> str:
-    lo, hi, lo_inc, hi_inc = _RANGES[name]
-    parts = []
-    if lo is not None:
-        parts.append(f"{'>=' if lo_inc else '>'} {lo:g}")
-    if hi is not None:
-        parts.append(f"{'<=' if hi_inc else '<'} {hi:g}")
-    return " and ".join(parts) if parts else "any finite number"
+def _plain(value):
+    """Tuples (snapshot_revolutions) as lists, for YAML and JSON."""
+    return list(value) if isinstance(value, tuple) else value
 
 
-_INT_KEYS = {"n_grains", "seed", "threads"}
-
-
-def _check_type(name: str, value, f: dataclasses.Field):
-    optional = "None" in str(f.type)
-    if value is None:
-        if optional:
-            return None
-        raise ConfigError(f"{name} = None is not allowed; give a value ({_range_text(name)})")
-    if isinstance(value, bool):
-        raise ConfigError(f"{name} = {value!r} has the wrong type; expected a number ({_range_text(name)})")
-    if name in _INT_KEYS:
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        if not isinstance(value, (int, np.integer)):
-            raise ConfigError(f"{name} = {value!r} has the wrong type; expected an integer ({_range_text(name)})")
-        return int(value)
-    if not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ConfigError(f"{name} = {value!r} has the wrong type; expected a number ({_range_text(name)})")
+def _number(p: Param, value, where: str):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ConfigError(f"{where} = {value!r} has the wrong type; expected a number ({p.range_text()})")
     value = float(value)
     if not math.isfinite(value):
-        raise ConfigError(f"{name} = {value!r} is not finite; allowed: {_range_text(name)}")
+        raise ConfigError(f"{where} = {value!r} is not finite; allowed: {p.range_text()}")
     return value
+
+
+def _check_type(p: Param, value):
+    """The value in its canonical Python type, or ConfigError naming key, value and allowed range."""
+    if value is None:
+        if p.nullable:
+            return None
+        raise ConfigError(f"{p.name} = None is not allowed; give a value ({p.range_text()})")
+    if p.kind == "bool":
+        if not isinstance(value, (bool, np.bool_)):
+            raise ConfigError(f"{p.name} = {value!r} has the wrong type; expected true or false")
+        return bool(value)
+    if p.kind == "choice":
+        if not isinstance(value, str) or value not in p.choices:
+            raise ConfigError(f"{p.name} = {value!r} is not allowed; allowed: {p.range_text()}")
+        return value
+    if p.kind == "floats":
+        if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+            raise ConfigError(f"{p.name} = {value!r} has the wrong type; expected {p.range_text()}")
+        return tuple(_number(p, v, f"{p.name}[{k}]") for k, v in enumerate(value))
+    if p.kind == "int":
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise ConfigError(f"{p.name} = {value!r} has the wrong type; expected an integer ({p.range_text()})")
+        return int(value)
+    return _number(p, value, p.name)

@@ -1,14 +1,16 @@
 # Speed against error (docs/accuracy.md): `snakemake --cores 2 accuracy`.
-# Settings from config/accuracy.yaml (or the file named by BANDSIM_ACCURACY_CONFIG).
+# Settings from config/accuracy.yaml, or the file given as `--config accuracy=PATH`. The file is
+# read and checked (bandsim/schemas/accuracy.schema.yaml) only when an accuracy target is built:
+# a broken accuracy file never stops the main study.
 
-import yaml
+import functools
 
 import bandsim.accuracy as accuracy
 
-ACC_FILE = os.environ.get("BANDSIM_ACCURACY_CONFIG", "config/accuracy.yaml")
-with open(ACC_FILE) as _fh:
-    ACC = yaml.safe_load(_fh)
-ACC_SETTINGS = [s.name for s in accuracy.settings_from_config(ACC)]
+
+@functools.cache
+def accuracy_settings():
+    return accuracy.load_config(config["accuracy"])
 
 
 rule accuracy:
@@ -21,7 +23,7 @@ rule accuracy:
 rule accuracy_contact:
     # Contact-level errors of every setting (bandsim collide against the analytical law).
     input:
-        numba_cache=ancient("results/.numba_cache.done"),
+        numba_cache=ancient(NUMBA_DONE),
     output:
         "results/accuracy/contact.csv",
     log:
@@ -34,13 +36,13 @@ rule accuracy_contact:
 rule accuracy_drum:
     # One short drum run of one setting and seed: cost and drum-level metrics (or "unstable").
     input:
-        numba_cache=ancient("results/.numba_cache.done"),
+        numba_cache=ancient(NUMBA_DONE),
     output:
         "results/accuracy/drum/{setting}_s{seed}.json",
     log:
         "results/logs/accuracy/{setting}_s{seed}.log",
     wildcard_constraints:
-        setting="|".join(ACC_SETTINGS),
+        setting=accuracy.SETTING_PATTERN,
         seed=r"\d+",
     threads: 1
     script:
@@ -51,8 +53,9 @@ rule accuracy_summary:
     # Means over seeds with 95 % intervals, differences from the reference, and the figure.
     input:
         contact="results/accuracy/contact.csv",
-        drum=expand("results/accuracy/drum/{setting}_s{seed}.json", setting=ACC_SETTINGS,
-                    seed=ACC["seeds"]),
+        drum=lambda wc: expand("results/accuracy/drum/{setting}_s{seed}.json",
+                               setting=[s.name for s in accuracy.settings_from_config(accuracy_settings())],
+                               seed=accuracy_settings()["seeds"]),
     output:
         csv="results/accuracy/speed_vs_error.csv",
         png=report("results/accuracy/speed_vs_error.png", caption="../report/speed_vs_error.rst",

@@ -2,7 +2,7 @@
 
 
 rule analyze_run:
-    # metrics.json (bandsim.analysis.analyze + run id, swept values, wall time, throughput),
+    # metrics.json (bandsim.analysis + run id, swept values, wall time, throughput),
     # the Delta_seg(t) series and the paper's three per-run figures. config.yaml is an input too:
     # when a run's configuration changes and its new simulation fails, the old analysis is then
     # out of date (not silently kept and summarised), and the next invocation retries the run.
@@ -35,6 +35,8 @@ rule analyze_run:
         ),
     params:
         swept=lambda wc: STUDY.runs[wc.run].swept(),
+        # analysis window (first, last revolution) of the run, or None: a change reanalyses only
+        window=lambda wc: STUDY.runs[wc.run].analysis_window,
     log:
         "results/logs/analyze_run/{run}.log",
     resources:

@@ -4,12 +4,10 @@
 rule numba_cache:
     # Compile every Numba kernel once (one SS impact + a 60-grain drum) into NUMBA_CACHE_DIR before
     # any simulation starts, so that parallel jobs never compile (and write) the cache at the same
-    # time. Reruns when the engine's compiled source changes (params), without rerunning the
-    # simulations (their input is ancient()). On SLURM it runs as a job, on a compute node.
+    # time. Its output is named by the engine's digest, so an engine change makes it again; the
+    # simulations take it as ancient() input and do not rerun. On SLURM it runs on a compute node.
     output:
-        "results/.numba_cache.done",
-    params:
-        engine_digest=study.engine_source_digest(),
+        NUMBA_DONE,
     log:
         "results/logs/numba_cache.log",
     threads: 1
@@ -21,12 +19,11 @@ rule numba_cache:
 
 
 rule run_config:
-    # The run's complete RunConfig (engine defaults filled, threads left out) as YAML. The config
-    # is also the rule's param, so changing any physics key in the sweep file reruns this rule
-    # (rerun trigger "params"), and through the new config.yaml (trigger "mtime") the simulation
-    # and everything after it; adding a seed or a length only adds runs. Changing run.threads or
-    # resources: reruns nothing. (A script, not a run: block, which Snakemake would spawn as a
-    # whole new Snakemake process per job.)
+    # The run's complete RunConfig (engine defaults filled; the runtime keys threads, max_overlap
+    # and checkpoint_every_rev left out) as YAML. The config is also the rule's param, so changing
+    # any key that changes results reruns this rule (trigger "params") and, through the new
+    # config.yaml (trigger "mtime"), the simulation and everything after it; adding a seed or an
+    # axis value only adds runs; changing a runtime key or resources: reruns nothing.
     output:
         "results/runs/{run}/config.yaml",
     params:
@@ -38,19 +35,21 @@ rule run_config:
 
 rule simulate:
     # One simulation: config.yaml -> cs.nc (docs/schema.md), written atomically (a failed run
-    # leaves no file). Threads from the sweep's run.threads (inside SLURM: SLURM_CPUS_PER_TASK);
-    # runtime (min) and mem_mb from grains x steps / throughput (bandsim.study.estimate_resources),
-    # scaled by the attempt number when a job is retried (restart-times).
+    # leaves no cs.nc; a run the engine stopped leaves cs.partial.nc and its checkpoint, and its
+    # log says how to go on). Threads from the run's threads (inside SLURM: SLURM_CPUS_PER_TASK);
+    # the runtime keys (max_overlap, checkpoint_every_rev) are read from the study when the job
+    # starts, so they are no rerun trigger. runtime (min) and mem_mb from grains x steps /
+    # throughput (bandsim.study.estimate_resources), scaled by the attempt number on a retry.
     input:
         config="results/runs/{run}/config.yaml",
-        numba_cache=ancient("results/.numba_cache.done"),
+        numba_cache=ancient(NUMBA_DONE),
     output:
         "results/runs/{run}/cs.nc",
     log:
         "results/logs/simulate/{run}.log",
     benchmark:
         "results/benchmarks/simulate/{run}.tsv"
-    threads: STUDY.threads
+    threads: lambda wc: STUDY.runs[wc.run].threads
     resources:
         runtime=lambda wc, attempt: STUDY.estimate(wc.run)["runtime_min"] * attempt,
         mem_mb=lambda wc, attempt: STUDY.estimate(wc.run)["mem_mb"] * attempt,

@@ -2,7 +2,8 @@
 
 
 rule summarize:
-    # One row per run: swept values, seed, grains, revolutions, every metric, wall time, throughput.
+    # One row per run: swept values, seed, grains, revolutions, every metric, wall time, throughput,
+    # engine digest (the log warns when runs of different engines are mixed).
     input:
         expand("results/runs/{run}/metrics.json", run=RUNS),
     output:
@@ -15,9 +16,12 @@ rule summarize:
 
 
 rule phase_diagrams:
-    # Over (drum length, contrast): fraction of seeds oscillating + median period; band counts.
+    # Over the study's two phase axes (drum length x contrast for a product study; phase_axes of a
+    # sweep): fraction of seeds oscillating + median period; band counts. Not for named runs.
     input:
         "results/summary/runs.csv",
+    params:
+        axes=list(STUDY.phase_axes or ("drum_length", "contrast")),
     output:
         oscillation_csv=report("results/summary/phase_oscillation.csv",
                                caption="../report/phase_oscillation_table.rst", category="Summary"),

@@ -1,14 +1,12 @@
 """Rule accuracy_summary: speed_vs_error.csv and .png (bandsim.accuracy.summarize, plot)."""
 
 import json
-import os
 
 import pandas as pd
-import yaml
 
 from bandsim import accuracy
 
-acc = yaml.safe_load(open(os.environ.get("BANDSIM_ACCURACY_CONFIG", "config/accuracy.yaml")))
+acc = accuracy.load_config(snakemake.config["accuracy"])  # noqa: F821
 drum = pd.DataFrame([json.load(open(p)) for p in snakemake.input.drum])  # noqa: F821
 contact = pd.read_csv(snakemake.input.contact)  # noqa: F821
 summary = accuracy.summarize(drum, contact, reference=acc["reference"])

@@ -13,4 +13,5 @@ with study.log_to(snakemake.log[0]):  # noqa: F821
         delta_seg_path=out.delta_seg,
         run=snakemake.wildcards.run,  # noqa: F821
         swept=dict(snakemake.params.swept),  # noqa: F821
+        window=snakemake.params.window,  # noqa: F821
     )

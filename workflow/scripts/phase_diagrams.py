@@ -10,4 +10,5 @@ with study.log_to(snakemake.log[0]):  # noqa: F821
         oscillation_png=out.oscillation_png,
         bands_csv=out.bands_csv,
         bands_png=out.bands_png,
+        axes=tuple(snakemake.params.axes),  # noqa: F821
     )

@@ -1,16 +1,15 @@
-"""Rule simulate: one run's config.yaml -> cs.nc (bandsim.study.run_simulation, i.e. `bandsim run`).
+"""Rule simulate: one run's config.yaml -> cs.nc (bandsim.study.run_simulation).
 
-Exits with the engine's status (2 bad input, 3 unphysical, 4 no settle, 5 checkpoint, 75
-interrupted after writing a checkpoint: a retry resumes from it)."""
+Exits with the engine's status (2 bad input, 3 stopped by the engine: samples in cs.partial.nc,
+4 no settle, 5 checkpoint, 75 interrupted after writing a checkpoint: a retry resumes from it)."""
 
 import sys
 
 from bandsim import study
 
-with study.log_to(snakemake.log[0]):  # noqa: F821 (snakemake is injected by the script directive)
-    status = study.run_simulation(
-        snakemake.input.config,  # noqa: F821
-        snakemake.output[0],  # noqa: F821
-        threads=study.job_threads(snakemake.threads),  # noqa: F821
-    )
+sm = snakemake  # noqa: F821 (injected by the script directive)
+run = study.Study(sm.config).runs[sm.wildcards.run]  # the composed study: runtime keys are read here
+with study.log_to(sm.log[0]):
+    status = study.run_simulation(sm.input.config, sm.output[0], threads=study.job_threads(sm.threads),
+                                  runtime=run.runtime)
 sys.exit(status)

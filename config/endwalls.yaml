@@ -1,0 +1,31 @@
+# End caps (issue 13): which species sits at the caps, as a function of cap friction and fill.
+#   snakemake --cores 2 --configfile config/endwalls.yaml
+# A sweep design: the product of the axes below x seeds. mu_cap sets both mu_cap_s and mu_cap_l
+# (the caps' friction with small and large beads); fill_fraction is the run key. The phase
+# diagrams are drawn over phase_axes. Run ids: mu_cap0.10_fill_fraction0.20_s1, ...
+#
+# At the paper's radius (9.6 cm) in a short drum (10 cm: room for one band between the caps),
+# 25 revolutions. Cost: 3,263 grains at 20 % fill, 5,709 at 35 %; 25 rev at dt_fraction 15 =
+# 6.3e5 steps; 6 runs, 1.76e10 particle-steps (0.81 core-hours): ~25 minutes on 2 cores at 6e6
+# particle-steps/s per thread, plus compilation and analysis.
+base: null
+
+sweep:
+  mu_cap: [0.1, 0.5, 1.0]        # cap friction (both species)
+  fill_fraction: [0.20, 0.35]
+phase_axes: [mu_cap, fill_fraction]
+seeds: [1]
+
+run:
+  drum_radius: 0.096
+  drum_length: 0.10
+  mu_ss: 0.5
+  mu_ll: 0.5
+  mu_sw: 0.5
+  mu_lw: 0.5
+  caps_rotate: true              # false: caps at rest while the cylinder turns
+  dt_fraction: 15
+  revolutions: 25
+  sample_every_rev: 0.1
+  slice_width: 0.0048            # m: R_L
+  threads: 1

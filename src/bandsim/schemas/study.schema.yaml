@@ -1,0 +1,96 @@
+# JSON schema (draft 2020-12, written in YAML) of a study file such as config/sweep.yaml.
+# Shipped in the package (bandsim/schemas/); bandsim.study.schema loads it and fills in two parts
+# that are generated, never written here: `run` (and each named run) from the parameter table of
+# bandsim.params, and `resources` from bandsim.study.resources. Keys and units: docs/study.md.
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: bandsim study (Snakemake workflow configuration)
+type: object
+additionalProperties: false
+
+$defs:
+  seeds:
+    description: random seeds of the filling, integers >= 0
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: integer, minimum: 0}
+  window:
+    description: analysis window [first, last] in revolutions (null for an open end); null for the analysis default
+    type: [array, "null"]
+    minItems: 2
+    maxItems: 2
+    items: {type: [number, "null"], minimum: 0}
+  values:
+    type: array
+    minItems: 1
+    uniqueItems: true
+
+properties:
+  base:
+    description: >-
+      the study file this one is layered on (path relative to the workflow folder), or null for
+      none (the engine's defaults only). A configuration given with --configfile/--config layers on
+      config/sweep.yaml unless it says otherwise.
+    type: [string, "null"]
+
+  # -- design 1: the product drum_lengths x contrasts x seeds
+  drum_lengths:
+    description: drum lengths l to sweep (m)
+    $ref: "#/$defs/values"
+    items: {type: number, exclusiveMinimum: 0, maximum: 10}
+  contrasts:
+    description: friction contrasts mu_SS / mu_LL to sweep (mu_SS = contrast x run.mu_ll)
+    $ref: "#/$defs/values"
+    items: {type: number, exclusiveMinimum: 0, maximum: 10}
+  seeds: {$ref: "#/$defs/seeds"}
+
+  # -- design 2: the product of any axes x seeds
+  sweep:
+    description: >-
+      axes to sweep: a run key (e.g. fill_fraction) or a derived axis (contrast: mu_ss = value x
+      mu_ll; mu_cap: mu_cap_s = mu_cap_l = value) -> list of values
+    type: object
+    minProperties: 1
+    additionalProperties: {$ref: "#/$defs/values"}
+  phase_axes:
+    description: the two axes of the phase diagrams (x, y); default the first two axes of sweep
+    type: array
+    minItems: 2
+    maxItems: 2
+    uniqueItems: true
+    items: {type: string}
+
+  # -- design 3: named runs, each with its own keys (seeds optional: then name_s<seed>)
+  runs:
+    description: named runs -> their run keys (over run:), plus analysis_window
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_.-]*$"}
+    additionalProperties: {type: object}  # each checked against the run parameters (generated)
+
+  run:
+    description: every run's parameters (bandsim.params.RunConfig keys, SI units); absent -> engine default
+    type: object
+    default: {}
+    additionalProperties: false
+    properties: {}  # generated from bandsim.params
+
+  resources:
+    description: how the workflow estimates each simulation's runtime and memory (docs/study.md)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties: {}  # generated from bandsim.study.resources
+
+  analysis:
+    description: options of the per-run analysis
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      window: {$ref: "#/$defs/window"}
+
+  accuracy:
+    description: the settings file of the accuracy target (`snakemake accuracy`), checked only when that target runs
+    type: string
+    default: config/accuracy.yaml

@@ -1,0 +1,168 @@
+"""Study files: loading, layering (a partial file on the default study) and schema validation.
+
+A study file (config/sweep.yaml, config/smoke.yaml, ...) is checked against the JSON schema
+bandsim/schemas/study.schema.yaml, whose ``run:`` and ``resources:`` parts are generated from the
+parameter tables (bandsim.params, bandsim.study.resources): every range is written once.
+
+Layering (docs/study.md, "Partial configurations"): the configuration Snakemake gets with
+``--configfile``/``--config`` is layered on ``base`` (default config/sweep.yaml; ``base: null`` for
+none). Mappings ``run``, ``resources`` and ``analysis`` merge key by key; any other key replaces
+the base's; and a file that names another design (drum_lengths/contrasts, sweep, runs) replaces
+the base's design and seeds whole, so a study of named runs never inherits a product's lists.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import json
+from importlib.resources import files
+from pathlib import Path
+
+import yaml
+
+from ..params import json_schema_properties
+from . import resources as _resources
+
+DEFAULT_STUDY = "config/sweep.yaml"
+# the designs a study file can name (bandsim.study.design expands each); seeds go with any
+DESIGNS = {"product": ("drum_lengths", "contrasts"), "sweep": ("sweep", "phase_axes"), "runs": ("runs",)}
+MERGED_SECTIONS = ("run", "resources", "analysis")
+RUN_EXTRA_KEYS = ("analysis_window",)  # allowed in a named run besides the run parameters
+
+
+class SweepError(ValueError):
+    """A study file that cannot run; the message names the key (and the run, for run values)."""
+
+
+def default_schema_path() -> Path:
+    """The study schema shipped in the package (bandsim/schemas/study.schema.yaml)."""
+    return Path(str(files("bandsim") / "schemas" / "study.schema.yaml"))
+
+
+@functools.lru_cache(maxsize=4)
+def _schema_text(path: str) -> str:
+    return Path(path).read_text()
+
+
+def schema(schema_path=None) -> dict:
+    """The complete study schema: the file's, with the generated run and resources parts."""
+    s = yaml.safe_load(_schema_text(str(schema_path or default_schema_path())))
+    run_props = json_schema_properties()
+    s["properties"]["run"]["properties"] = run_props
+    s["properties"]["resources"]["properties"] = _resources.schema_properties()
+    named = {"type": "object", "additionalProperties": False,
+             "properties": {**run_props, "analysis_window": {"$ref": "#/$defs/window"}}}
+    s["properties"]["runs"]["additionalProperties"] = named
+    return s
+
+
+def load_sweep_file(path) -> dict:
+    """Parse a study YAML file into a dict (not yet validated)."""
+    path = Path(path)
+    if not path.is_file():
+        raise SweepError(f"study file {str(path)!r} does not exist")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise SweepError(f"study file {str(path)!r} is not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise SweepError(f"study file {str(path)!r} must hold a mapping of keys to values")
+    return data
+
+
+def _design_kinds(config: dict) -> set[str]:
+    return {kind for kind, keys in DESIGNS.items() if any(k in config for k in keys)}
+
+
+def merge(base: dict, over: dict) -> dict:
+    """``over`` layered on ``base`` (the rules of the module docstring); neither is changed."""
+    out = copy.deepcopy(base)
+    kinds = _design_kinds(over)
+    if kinds and kinds != _design_kinds(base):
+        for keys in DESIGNS.values():
+            for key in keys:
+                if key not in over:
+                    out.pop(key, None)
+        if "seeds" not in over:
+            out.pop("seeds", None)
+    for key, value in over.items():
+        if key == "base":
+            continue
+        if key in MERGED_SECTIONS and isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = {**out[key], **copy.deepcopy(value)}
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def compose(overlay: dict, root=".", default_base: str | None = DEFAULT_STUDY) -> tuple[dict, list[Path]]:
+    """The study a configuration describes: ``overlay`` on its base files (resolved from ``root``).
+
+    Returns (study dict with ``base: None``, the base files used, nearest first). A base file is
+    layered on nothing unless it names its own ``base``."""
+    overlay = json.loads(json.dumps(dict(overlay or {})))  # plain types, a copy
+    chain, used = [overlay], []
+    base = overlay.get("base", default_base)
+    while base is not None:
+        if not isinstance(base, str):
+            raise SweepError(f"invalid sweep config: base: {base!r} is not a path or null")
+        path = (Path(root) / base).resolve()
+        if path in used:
+            raise SweepError(f"invalid sweep config: base: the base files form a loop at {path}")
+        used.append(path)
+        data = load_sweep_file(path)
+        chain.append(data)
+        base = data.get("base")
+    out: dict = {}
+    for layer in reversed(chain):
+        out = merge(out, layer)
+    out["base"] = None
+    return out, used
+
+
+def _json_path(error) -> str:
+    """``contrasts[1]`` / ``run.fill_fraction`` for a jsonschema error."""
+    out = ""
+    for part in error.absolute_path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _defaulting_validator(schema_dict: dict):
+    """A Draft 2020-12 validator that also fills each ``default`` in (as snakemake.utils.validate does)."""
+    from jsonschema import Draft202012Validator, validators
+
+    check_properties = Draft202012Validator.VALIDATORS["properties"]
+
+    def properties(validator, props, instance, sub):
+        if isinstance(instance, dict):
+            for key, subschema in props.items():
+                if "default" in subschema:
+                    instance.setdefault(key, json.loads(json.dumps(subschema["default"])))
+        yield from check_properties(validator, props, instance, sub)
+
+    return validators.extend(Draft202012Validator, {"properties": properties})(schema_dict)
+
+
+def _describe(error) -> str:
+    """``key: problem`` for one schema error; unknown keys get the list of allowed ones."""
+    text = f"{_json_path(error)}: {error.message}"
+    if error.validator == "additionalProperties" and isinstance(error.schema.get("properties"), dict):
+        text += " (allowed keys: " + ", ".join(error.schema["properties"]) + ")"
+    return text
+
+
+def validate_sweep(config: dict, schema_path=None) -> dict:
+    """Check a study dict against the JSON schema; returns a copy with the schema defaults filled in.
+
+    Raises SweepError naming the offending key (e.g. ``contrasts[1]: 0 is less than or equal to the
+    minimum of 0``). Run values are checked again, run by run, by bandsim.params.RunConfig when the
+    study is expanded."""
+    config = json.loads(json.dumps(config))  # deep copy, plain types
+    errors = sorted(_defaulting_validator(schema(schema_path)).iter_errors(config),
+                    key=lambda e: [str(p) for p in e.absolute_path])
+    if errors:
+        raise SweepError("invalid sweep config: " + "; ".join(_describe(e) for e in errors))
+    return config
+

@@ -1,0 +1,83 @@
+"""Analysis of one run: metrics.json, the Delta_seg series and the paper's three per-run figures.
+
+Reads the run file through bandsim.analysis (the schema only) and draws with bandsim.plots.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+from pathlib import Path
+
+from ..atomic import write_text
+
+# Attributes of the run file copied into metrics.json (docs/schema.md).
+PERFORMANCE_ATTRS = ("wall_time_s", "particle_steps_per_s", "steps", "dt", "threads", "engine_digest", "complete")
+
+
+def write_json(obj, path) -> None:
+    """JSON file written atomically."""
+    write_text(Path(path), json.dumps(obj, indent=2, sort_keys=True) + "\n")
+
+
+def analyze_dataset(ds, window=None) -> dict:
+    """bandsim.analysis's metrics of one run; ``window`` = (first, last) revolution of the analysis
+    (None: the analysis defaults). Uses ``analysis.analyze_dataset(ds, window=...)`` where the
+    analysis provides it; an analysis without window support is told nothing and the window is
+    recorded as ignored in metrics["analysis_window_ignored"]."""
+    from .. import analysis
+
+    fn = getattr(analysis, "analyze_dataset", None)
+    if fn is not None and "window" in inspect.signature(fn).parameters:
+        metrics = fn(ds, window=None if window is None else tuple(window))
+    else:
+        metrics = analysis.analyze(ds)
+        if window is not None:
+            metrics["analysis_window_ignored"] = True
+    metrics["analysis_window"] = None if window is None else list(window)
+    return metrics
+
+
+def analyze_run(nc_path, metrics_path, series_path, spacetime_path, binary_path, delta_seg_path,
+                run: str | None = None, swept: dict | None = None, window=None) -> dict:
+    """Metrics, Delta_seg series and the three figures of one run file.
+
+    metrics.json = the analysis's metrics (docs/analysis.md) plus ``run_id``, ``sweep`` (the
+    values that make the run: drum_length m, contrast, seed for a product study) and the engine's
+    wall_time_s (s), particle_steps_per_s, steps, dt (s), threads, engine_digest, complete.
+    delta_seg.csv = ``delta_seg_series``. Figures: grey space-time c_s(z,t) (paper Fig. 3),
+    binary map (Fig. 1a), Delta_seg(t) with its left and right parts (Figs. 2 and 4)."""
+    import xarray as xr
+
+    from ..analysis import delta_seg_series
+    from ..plots import plot_delta_seg, plot_spacetime, plot_spacetime_binary
+
+    with xr.open_dataset(nc_path) as ds:
+        ds = ds.load()
+    metrics = analyze_dataset(ds, window)
+    name = run or Path(nc_path).parent.name
+    metrics["run_id"] = name
+    metrics["sweep"] = swept or {"drum_length": metrics["drum_length"], "contrast": metrics["contrast"],
+                                 "seed": metrics["seed"]}
+    for key in PERFORMANCE_ATTRS:
+        value = ds.attrs.get(key)
+        metrics[key] = value.item() if hasattr(value, "item") else value
+
+    series = delta_seg_series(ds)
+    Path(series_path).parent.mkdir(parents=True, exist_ok=True)
+    series.to_csv(series_path, index=False, float_format="%.6g")
+    label = _run_label(metrics)
+    plot_spacetime(ds, spacetime_path, title=f"{name}: $c_s(z,t)$ (small beads per slice)\n{label}")
+    plot_spacetime_binary(ds, binary_path, title=f"{name}: slices with count > $N_s$/#slices\n{label}")
+    plot_delta_seg(series, delta_seg_path, delta_seg_mixed=metrics["delta_seg_mixed"],
+                   title=f"{name}: segregation function\n{label}")
+    write_json(metrics, metrics_path)
+    return metrics
+
+
+def _run_label(m: dict) -> str:
+    """One-line description of a run for figure titles."""
+    contrast = m["sweep"].get("contrast", m.get("contrast"))
+    c = f"{contrast:g}" if isinstance(contrast, (int, float)) else "?"
+    return (f"l = {100 * m['drum_length']:g} cm, $\\mu_{{SS}}/\\mu_{{LL}}$ = {c}, "
+            f"seed {m['seed']}, $N_S$ = {m['n_small']}, $N_L$ = {m['n_large']}")
