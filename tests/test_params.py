@@ -71,6 +71,7 @@ def test_clipped_solution_is_consistent():
         ({"dt_fraction": 3}, ["dt_fraction", "stability limit", "5"]),
         ({"threads": True}, ["threads", "wrong type"]),
         ({"n_grains": 10**7}, ["n_grains", "50 %"]),
+        ({"rotation_rate": 0.0}, ["rotation_rate", "> 0"]),
         ({"gamma0": 5.0}, ["gamma0", "overdamps", "allowed: gamma0 <"]),
     ],
 )
@@ -96,3 +97,145 @@ def test_cli_refuses_bad_config_with_status_2_and_no_output(tmp_path, text):
     assert r.returncode == 2, r.stderr
     assert "error" in r.stderr and "Traceback" not in r.stderr
     assert not out.exists() and list(tmp_path.iterdir()) == [cfg]
+
+
+# ---- the parameter table: one source for validation, schema, docs and the hash --------------------
+def test_every_parameter_is_described_once():
+    from dataclasses import fields
+
+    from bandsim.params import PARAMETERS
+
+    assert list(PARAMETERS) == [f.name for f in fields(RunConfig)]
+    for p in PARAMETERS.values():
+        assert p.doc and p.kind in ("float", "int", "bool", "choice", "floats"), p.name
+        assert p.default == getattr(RunConfig(), p.name) or p.kind == "floats", p.name
+        if p.kind in ("float", "int", "floats"):
+            assert p.lo is not None or p.hi is not None, f"{p.name} has no range"
+
+
+def test_docs_parameter_table_is_generated_from_the_table():
+    from pathlib import Path
+
+    from bandsim.params import markdown_table
+
+    doc = (Path(__file__).parents[1] / "docs" / "parameters.md").read_text()
+    assert markdown_table() in doc, "docs/parameters.md is stale: regenerate with `bandsim params --format markdown`"
+
+
+@pytest.mark.parametrize("name", sorted(__import__("bandsim.params", fromlist=["PARAMETERS"]).PARAMETERS))
+def test_schema_and_validation_agree_at_every_bound(name):
+    """The JSON schema of a key (generated) and RunConfig.from_dict accept and refuse the same
+    values at its bounds: one range, not two."""
+    from jsonschema import Draft202012Validator
+
+    from bandsim.params import PARAMETERS
+
+    p = PARAMETERS[name]
+    check = Draft202012Validator(p.json_schema())
+    if p.kind == "bool":
+        cases = [(True, True), (False, True), (1, False)]
+    elif p.kind == "choice":
+        cases = [(c, True) for c in p.choices] + [("other", False)]
+    else:
+        cases = []
+        for bound, inclusive, step in ((p.lo, p.lo_inc, -1), (p.hi, p.hi_inc, 1)):
+            if bound is None:
+                continue
+            outside = bound + step * max(1.0, abs(bound)) * 1e-3 if p.kind != "int" else bound + step
+            cases += [(outside, False)]
+            if inclusive:
+                cases += [(bound, True)]
+        if p.kind == "floats":
+            cases = [([v], ok) for v, ok in cases]
+    for value, ok in cases:
+        assert check.is_valid(value) == ok, (name, value)
+        if not ok:
+            with pytest.raises(ConfigError, match=name):
+                RunConfig.from_dict({name: value})
+
+
+def test_new_keys_resolve_and_validate():
+    c = RunConfig(mu_sw=0.4, mu_lw=0.7)
+    assert (c.mu_cap_S, c.mu_cap_L) == (0.4, 0.7)  # null -> the cylinder's values
+    c = RunConfig.from_dict({"mu_cap_s": 0.1, "mu_cap_l": 1.0, "caps_rotate": False,
+                             "friction_solver": "explicit", "friction_sweeps": 3,
+                             "snapshot_revolutions": [0, 1, 2], "revolutions": 2})
+    assert (c.mu_cap_S, c.mu_cap_L, c.caps_rotate, c.friction_solver, c.friction_sweeps) == (0.1, 1.0, False, "explicit", 3)
+    assert c.snapshot_revolutions == (0.0, 1.0, 2.0) and c.to_dict()["snapshot_revolutions"] == [0.0, 1.0, 2.0]
+    r = c.resolved()
+    assert (r["mu_cap_s"], r["mu_cap_l"], r["caps_rotate"], r["friction_solver"], r["friction_sweeps"]) == (0.1, 1.0, False, "explicit", 3)
+    assert r["max_overlap"] == c.max_overlap_bound
+    for data, words in [
+        ({"friction_solver": "lammps"}, ["friction_solver", "'lammps'", "'implicit', 'explicit'"]),
+        ({"friction_sweeps": 0}, ["friction_sweeps", ">= 1"]),
+        ({"friction_sweeps": 11}, ["friction_sweeps", "<= 10"]),
+        ({"caps_rotate": "yes"}, ["caps_rotate", "true or false"]),
+        ({"mu_cap_s": 12.0}, ["mu_cap_s", "<= 10"]),
+        ({"max_overlap": 1.0}, ["max_overlap", "< 1"]),
+        ({"snapshot_revolutions": [0.5, -1]}, ["snapshot_revolutions[1]", ">= 0"]),
+        ({"snapshot_revolutions": [3.0]}, ["snapshot_revolutions[0]", "beyond the run's end", "revolutions = 2"]),
+        ({"snapshot_revolutions": "40"}, ["snapshot_revolutions", "list of numbers"]),
+    ]:
+        with pytest.raises(ConfigError) as err:
+            RunConfig.from_dict(data)
+        for w in words:
+            assert w in str(err.value), (data, str(err.value))
+
+
+def test_mu_matrix_is_4x4_species_cylinder_caps():
+    from bandsim.params import MU_CAPS, MU_CYLINDER
+
+    c = RunConfig(mu_ss=0.3, mu_ll=0.6, mu_sw=0.5, mu_lw=0.4, mu_cap_s=0.1, mu_cap_l=0.9)
+    m = c.mu_matrix()
+    assert m.shape == (4, 4) and (m == m.T).all()
+    assert (m[0, 0], m[1, 1], m[0, 1]) == (0.3, 0.6, pytest.approx(0.45))
+    assert (m[0, MU_CYLINDER], m[1, MU_CYLINDER]) == (0.5, 0.4)
+    assert (m[0, MU_CAPS], m[1, MU_CAPS]) == (0.1, 0.9)
+    assert (m[2:, 2:] == 0).all()  # no wall-wall contacts
+
+
+def test_derived_overlap_bound_of_the_papers_drum():
+    """The issue's worked numbers: v_imp = sqrt(4 g R_d) + 2 pi f R_d = 2.25 m/s in the paper's
+    drum; the SL pair gives the largest overlap, 0.41 R_S; bound min(0.9, 1.5 x 0.41) = 0.62."""
+    c = RunConfig()
+    assert c.impact_speed == pytest.approx(2.2425, abs=1e-3)
+    assert c.impact_overlap == pytest.approx(0.4105, abs=1e-3)
+    assert c.max_overlap_bound == pytest.approx(0.616, abs=1e-3)
+    # the SL value from the pair constants of NOTES.md: v sqrt(m_eff/k) / R_S
+    reff, meff, k = 1.6e-3, 3.088e-5, 160.0
+    assert c.impact_overlap == pytest.approx(2.2425 * (meff / k) ** 0.5 / 2.4e-3, rel=2e-3)
+    assert RunConfig(max_overlap=0.3).max_overlap_bound == 0.3
+    assert RunConfig(drum_radius=0.4).max_overlap_bound == 0.9  # the ceiling
+    assert RunConfig(drum_radius=0.048).max_overlap_bound < c.max_overlap_bound  # slower impacts
+
+
+def test_bit_neutral_keys_leave_the_hash_and_threads_follow_the_flag():
+    from bandsim.params import BIT_NEUTRAL, THREADS_BIT_NEUTRAL
+
+    assert {"max_overlap", "checkpoint_every_rev"} <= BIT_NEUTRAL
+    assert ("threads" in BIT_NEUTRAL) == THREADS_BIT_NEUTRAL
+    base = RunConfig()
+    assert base.replace(max_overlap=0.7).config_hash() == base.config_hash()
+    assert base.replace(checkpoint_every_rev=3.0).config_hash() == base.config_hash()
+    assert (base.replace(threads=2).config_hash() == base.config_hash()) == THREADS_BIT_NEUTRAL
+    for key, value in (("mu_cap_s", 0.2), ("caps_rotate", False), ("friction_solver", "explicit"),
+                       ("friction_sweeps", 2), ("snapshot_revolutions", [1.0])):
+        assert base.replace(**{key: value}).config_hash() != base.config_hash(), key
+
+
+def test_slices_and_cap_gap_bins():
+    c = RunConfig()
+    edges = c.slice_edges()
+    assert edges[0] == 0 and edges[-1] == c.drum_length and len(edges) - 1 == round(0.4 / 9.6e-3)
+    gaps = c.cap_gap_edges()
+    assert len(gaps) - 1 == 16 and gaps[1] == pytest.approx(0.6e-3) and gaps[-1] == pytest.approx(2 * c.R_L)
+
+
+def test_params_cli_prints_the_table_and_the_schema():
+    out = subprocess.run([sys.executable, "-m", "bandsim.cli", "params", "--format", "schema"],
+                         capture_output=True, text=True, check=True).stdout
+    import json
+
+    schema = json.loads(out)
+    assert schema["properties"]["fill_fraction"]["maximum"] == 0.5
+    assert schema["properties"]["rotation_rate"]["exclusiveMinimum"] == 0

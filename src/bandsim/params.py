@@ -87,8 +87,8 @@ class Param:
         return text
 
     def in_range(self, value) -> bool:
-        v = float(value)
-        if not math.isfinite(v):
+        v = value  # compared exactly (ints stay ints: seeds up to 2^63 - 1)
+        if not math.isfinite(float(v)):
             return False
         if self.lo is not None and (v < self.lo if self.lo_inc else v <= self.lo):
             return False
@@ -133,8 +133,11 @@ def _range(text: str) -> dict:
     """'(0, 1]' -> lo=0, hi=1, lo_inc=False, hi_inc=True; 'inf' or '' for no bound."""
     lo_inc, hi_inc = text[0] == "[", text[-1] == "]"
     lo, hi = (s.strip() for s in text[1:-1].split(","))
-    return dict(lo=None if lo in ("", "-inf") else float(lo), hi=None if hi in ("", "inf") else float(hi),
-                lo_inc=lo_inc, hi_inc=hi_inc)
+
+    def number(t):
+        return None if t in ("", "-inf", "inf") else int(t) if t.lstrip("-").isdigit() else float(t)
+
+    return dict(lo=number(lo), hi=number(hi), lo_inc=lo_inc, hi_inc=hi_inc)
 
 
 def param(default, unit: str, doc: str, allowed: str | None = None, *, kind: str | None = None,

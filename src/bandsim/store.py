@@ -8,6 +8,7 @@ has one; checked with the IOOS compliance checker in tests/test_store.py).
 from __future__ import annotations
 
 import json
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -90,6 +91,7 @@ def make_dataset(samples: dict, z_centres, gap_centres, resolved: dict, extra_at
         "title": "bandsim run: axial segregation of bidisperse grains in a rotating drum",
         "source": f"bandsim {__version__} (DEM, Numba)",
         "references": PAPER,
+        "history": f"{datetime.now(timezone.utc):%Y-%m-%dT%H:%M:%SZ} written by bandsim {__version__}",
         "schema_version": SCHEMA_VERSION,
         "bandsim_version": __version__,
         "engine_digest": engine_digest,
