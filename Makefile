@@ -4,10 +4,11 @@
 #   make test-slurm  the cluster test: starts a local one-node SLURM, runs the smoke study through it
 #   make test-slow   the slow tests
 #   make bench       the throughput table (benchmarks/throughput.py)
+#   make docs        regenerate the parameter table of docs/parameters.md from bandsim.params
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: install study test test-slurm test-slow bench accuracy
+.PHONY: install study test test-slurm test-slow bench accuracy docs
 
 install: $(VENV)/.installed
 
@@ -34,3 +35,7 @@ test-slow: install
 
 bench: install
 	$(BIN)/python benchmarks/throughput.py
+
+docs: install
+	{ sed '/^| key |/,$$d' docs/parameters.md; $(BIN)/bandsim params --format markdown; } > docs/parameters.md.tmp
+	mv docs/parameters.md.tmp docs/parameters.md

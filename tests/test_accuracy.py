@@ -3,12 +3,13 @@
 import json
 
 import matplotlib.image as mpimg
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from wfhelpers import NEEDS_SNAKEMAKE, copy_workflow, finish, start
 
 from bandsim import accuracy
-from test_workflow import copy_workflow, finish, start
 
 TINY = {
     "base": {"n_grains": 250, "drum_radius": 0.036, "drum_length": 0.04, "fill_fraction": 0.25,
@@ -22,12 +23,12 @@ TINY = {
 }
 
 
-def test_accuracy_target_on_reduced_setting(tmp_path, monkeypatch):
+@NEEDS_SNAKEMAKE
+def test_accuracy_target_on_reduced_setting(tmp_path):
     root = copy_workflow(tmp_path / "acc")
     cfg = root / "config" / "accuracy_tiny.yaml"
     cfg.write_text(yaml.safe_dump(TINY))
-    monkeypatch.setenv("BANDSIM_ACCURACY_CONFIG", str(cfg))
-    rc, out = finish(start(["--cores", "2", "accuracy"], root), 600)
+    rc, out = finish(start(["--cores", "2", "--config", "accuracy=config/accuracy_tiny.yaml", "accuracy"], root), 600)
     assert rc == 0, out[-4000:]
     table = pd.read_csv(root / "results" / "accuracy" / "speed_vs_error.csv")
     assert list(table.setting) == ["ndt10", "ndt20", "ndt20_skin0.8", "ndt20_stiff0.05"]
@@ -38,13 +39,41 @@ def test_accuracy_target_on_reduced_setting(tmp_path, monkeypatch):
     # the coarser step costs less per revolution and errs more at contact level
     r10, r20 = table.set_index("setting").loc["ndt10"], table.set_index("setting").loc["ndt20"]
     assert r10.e_rel_error > r20.e_rel_error and r10.contact_time_rel_error > r20.contact_time_rel_error
-    assert r20.surface_angle_deg_diff == 0.0
+    # the table's means and differences are those of the per-seed runs (recomputed here)
+    runs = {s: [json.loads((root / "results" / "accuracy" / "drum" / f"{s}_s{k}.json").read_text()) for k in (1, 2)]
+            for s in ("ndt10", "ndt20")}
+    for metric in ("surface_angle_deg", "radial_segregation", "delta_seg_mean"):
+        means = {s: np.mean([r[metric] for r in rows]) for s, rows in runs.items()}
+        assert r10[metric] == pytest.approx(means["ndt10"], rel=1e-9, abs=1e-12)
+        assert r10[f"{metric}_diff"] == pytest.approx(means["ndt10"] - means["ndt20"], rel=1e-9, abs=1e-12)
     bad = table.set_index("setting").loc["ndt20_stiff0.05"]
     assert bad.status == "unstable" and bad.n_unstable == 2
     row = json.loads((root / "results" / "accuracy" / "drum" / "ndt20_stiff0.05_s1.json").read_text())
     assert row["status"] == "unstable" and "overlap" in row["error"]
     img = mpimg.imread(root / "results" / "accuracy" / "speed_vs_error.png")
     assert img.shape[0] > 300 and img[..., :3].std() > 0.01
+
+
+def test_accuracy_settings_are_checked(tmp_path):
+    good = tmp_path / "acc.yaml"
+    good.write_text(yaml.safe_dump(TINY))
+    acc = accuracy.load_config(good)
+    assert acc["skins_rs"] == [0.8] and acc["shortcut_dt_fraction"] == 20
+    for change, text in [({"dt_fractions": [3]}, "dt_fractions.0: 3 is less than the minimum of 5"),
+                         ({"colour": 1}, "'colour' was unexpected"),
+                         ({"reference": "ndt99"}, "reference: 'ndt99' is not one of the settings"),
+                         ({"base": {"fill_fraction": 0.9}}, "base: fill_fraction = 0.9 is out of range")]:
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(yaml.safe_dump({**TINY, **change}))
+        with pytest.raises(accuracy.AccuracyConfigError, match="invalid accuracy settings") as err:
+            accuracy.load_config(bad)
+        assert text in str(err.value)
+
+
+def test_skin_follows_the_base_radius():
+    s = accuracy.Setting("ndt30_skin0.5", 30.0, skin_rs=0.5)
+    assert s.overrides(r_small=2.0e-3)["skin"] == pytest.approx(1.0e-3)
+    assert s.overrides()["skin"] == pytest.approx(1.2e-3)  # the engine's R_S
 
 
 def test_settings_and_summary_logic():

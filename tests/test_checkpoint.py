@@ -166,6 +166,54 @@ def test_checkpoint_of_another_config_is_refused_unless_fresh(tmp_path, referenc
     _same_data(out, reference)
 
 
+# ---- a run the engine stops keeps what it computed, and resumes ------------------------------------
+# A faster drum (1.5 rev/s): its avalanches overlap clearly more than the settling bed does, so a
+# bound between the two stops the rotating run, not the fill.
+STOP_RUN = dict(n_grains=400, drum_length=0.05, revolutions=1.5, sample_every_rev=0.05,
+                checkpoint_every_rev=0.25, seed=11, rotation_rate=1.5)
+
+
+def test_stopped_run_keeps_its_samples_and_resumes_with_a_relaxed_bound(tmp_path):
+    from bandsim.runner import prepare
+
+    cfg = tmp_path / "run.yaml"
+    cfg.write_text(yaml.safe_dump(STOP_RUN))
+    ref = tmp_path / "ref.nc"
+    r = _run(cfg, ref)
+    assert r.returncode == 0, r.stderr
+    with xr.open_dataset(ref) as x:
+        worst = float(x.attrs["worst_overlap"])
+    settled = prepare(RunConfig.from_dict(STOP_RUN)).worst_overlap
+    assert worst > settled + 0.05, "choose a run whose rotation overlaps more than its fill"
+    bound = 0.5 * (settled + worst)
+
+    out = tmp_path / "out.nc"
+    r = _run(cfg, out, "--max-overlap", f"{bound:.4f}")
+    assert r.returncode == 3, r.stderr
+    partial = tmp_path / "out.partial.nc"
+    assert not out.exists() and partial.exists()  # never at the output path
+    ckdir = tmp_path / "out.nc.checkpoint"
+    assert (ckdir / checkpoint.LATEST).exists()  # the last periodic checkpoint is kept
+    assert "overlap beyond max_overlap" in r.stderr and "Nothing computed is lost" in r.stderr
+    assert str(partial) in r.stderr and "raise max_overlap" in r.stderr
+    assert "run the same command again" in r.stderr and "resumes from the checkpoint at revolution" in r.stderr
+    with xr.open_dataset(partial) as p, xr.open_dataset(ref) as x:
+        assert p.attrs["complete"] == 0 and "max_overlap" in p.attrs["stop_reason"]
+        assert x.attrs["complete"] == 1 and x.attrs["stop_reason"] == ""
+        n = p.sizes["time"]
+        assert 1 < n < x.sizes["time"]
+        for name in DATA + ("r_mean_s", "cap_cs"):  # the samples so far, bit for bit
+            np.testing.assert_array_equal(p[name].values, x[name].values[:n])
+
+    # max_overlap changes no result bit: the same command without the tight bound resumes from
+    # the checkpoint and ends with the reference's numbers
+    r = _run(cfg, out)
+    assert r.returncode == 0, r.stderr
+    assert "resuming from" in r.stderr
+    _same_data(out, ref)
+    assert not partial.exists() and not ckdir.exists()
+
+
 # ---- config fuzzing ------------------------------------------------------------------------
 VALID = dict(n_grains=500, drum_length=0.05, revolutions=1.0, mu_ss=0.3, seed=2)
 KEYS = sorted(RunConfig.__dataclass_fields__) + ["drum_lenght", "mu", ""]

@@ -108,7 +108,7 @@ def test_every_parameter_is_described_once():
     assert list(PARAMETERS) == [f.name for f in fields(RunConfig)]
     for p in PARAMETERS.values():
         assert p.doc and p.kind in ("float", "int", "bool", "choice", "floats"), p.name
-        assert p.default == getattr(RunConfig(), p.name) or p.kind == "floats", p.name
+        assert p.default == RunConfig().to_dict()[p.name], p.name
         if p.kind in ("float", "int", "floats"):
             assert p.lo is not None or p.hi is not None, f"{p.name} has no range"
 
@@ -164,7 +164,7 @@ def test_new_keys_resolve_and_validate():
     assert c.snapshot_revolutions == (0.0, 1.0, 2.0) and c.to_dict()["snapshot_revolutions"] == [0.0, 1.0, 2.0]
     r = c.resolved()
     assert (r["mu_cap_s"], r["mu_cap_l"], r["caps_rotate"], r["friction_solver"], r["friction_sweeps"]) == (0.1, 1.0, False, "explicit", 3)
-    assert r["max_overlap"] == c.max_overlap_bound
+    assert r["max_overlap"] == c.max_overlap and c.to_dict()["max_overlap"] is None and c.max_overlap_derived
     for data, words in [
         ({"friction_solver": "lammps"}, ["friction_solver", "'lammps'", "'implicit', 'explicit'"]),
         ({"friction_sweeps": 0}, ["friction_sweeps", ">= 1"]),
@@ -200,13 +200,16 @@ def test_derived_overlap_bound_of_the_papers_drum():
     c = RunConfig()
     assert c.impact_speed == pytest.approx(2.2425, abs=1e-3)
     assert c.impact_overlap == pytest.approx(0.4105, abs=1e-3)
-    assert c.max_overlap_bound == pytest.approx(0.616, abs=1e-3)
+    assert c.max_overlap == pytest.approx(0.616, abs=1e-3) and c.max_overlap_derived
     # the SL value from the pair constants of NOTES.md: v sqrt(m_eff/k) / R_S
     reff, meff, k = 1.6e-3, 3.088e-5, 160.0
     assert c.impact_overlap == pytest.approx(2.2425 * (meff / k) ** 0.5 / 2.4e-3, rel=2e-3)
-    assert RunConfig(max_overlap=0.3).max_overlap_bound == 0.3
-    assert RunConfig(drum_radius=0.4).max_overlap_bound == 0.9  # the ceiling
-    assert RunConfig(drum_radius=0.048).max_overlap_bound < c.max_overlap_bound  # slower impacts
+    assert RunConfig(max_overlap=0.3).max_overlap == 0.3 and not RunConfig(max_overlap=0.3).max_overlap_derived
+    assert RunConfig(drum_radius=0.4).max_overlap == 0.9  # the ceiling
+    assert RunConfig(drum_radius=0.048).max_overlap < c.max_overlap  # slower impacts
+    # null is kept as written: a changed geometry derives the bound again
+    assert c.replace(drum_radius=0.048).max_overlap == RunConfig(drum_radius=0.048).max_overlap
+    assert RunConfig.from_dict(c.to_dict()) == c
 
 
 def test_bit_neutral_keys_leave_the_hash_and_threads_follow_the_flag():

@@ -29,7 +29,7 @@ def small_run(tmp_path_factory):
 
 def test_run_file_follows_schema(small_run):
     ds = small_run
-    assert set(ds.dims) == {"time", "z"}
+    assert set(ds.dims) == {"time", "z", "cap", "gap"}  # schema 2: the cap gaps too
     assert ds.cs.dims == ("time", "z") and ds.cl.dims == ("time", "z")
     assert ds.cs.dtype == np.int32
     for name, unit in [("time", "s"), ("rotation", "1"), ("z", "m"), ("cs", "1"), ("cl", "1"),
@@ -49,6 +49,57 @@ def test_run_file_follows_schema(small_run):
         assert key in ds.attrs
     assert ds.attrs["bandsim_version"] == bandsim.__version__
     assert np.isfinite(ds.kinetic_energy).all() and (ds.kinetic_energy > 0).all()
+
+
+def test_run_file_schema_2(small_run):
+    from bandsim.provenance import engine_digest
+
+    ds = small_run
+    assert ds.attrs["schema_version"] == 2 and ds.attrs["complete"] == 1 and ds.attrs["stop_reason"] == ""
+    assert ds.attrs["engine_digest"] == engine_digest()
+    assert ds.r_mean_s.dims == ("time", "z") and ds.cap_cl.dims == ("time", "cap", "gap")
+    # every slice of this 8 cm drum holds both species: finite means, inside the drum
+    assert np.isfinite(ds.r_mean_s).all() and np.isfinite(ds.r_mean_l).all()
+    assert (ds.r_mean_s > 0).all() and (ds.r_mean_l < ds.attrs["drum_radius"]).all()
+    # the cap counts are a subset of the beads: at most every bead, and some touch each cap
+    assert (ds.cap_cs.sum(("cap", "gap")) <= ds.attrs["n_small"]).all()
+    assert (ds.cap_cs.isel(gap=0).sum("cap") > 0).all()
+    assert "snapshot" not in ds.dims  # only runs that ask for snapshots pay for them
+
+
+def test_snapshots_by_grain_id_at_the_nearest_sample():
+    from bandsim.fill import rain
+
+    ds = bandsim.simulate(dict(TINY, seed=5, snapshot_revolutions=[0.0, 0.12, 0.2]))
+    # 0.12 rev is nearest the sample at 0.1 rev (samples every 0.05)
+    assert ds.snapshot_rotation.values == pytest.approx([0.0, 0.1, 0.2], abs=1e-3)
+    for k, rot in enumerate(ds.snapshot_rotation.values):
+        i = int(np.argmin(abs(ds.rotation.values - rot)))
+        z = ds.snapshot_position.values[k, :, 2]
+        cs = np.histogram(np.clip(z[ds.grain_species.values == 0], 0, 0.05), bins=len(ds.z), range=(0, 0.05))[0]
+        np.testing.assert_array_equal(cs, ds.cs.values[i])  # the same grains as the counts
+    cfg = RunConfig.from_dict(dict(TINY, seed=5))
+    _, radius, species = rain(cfg, np.random.default_rng(5))
+    np.testing.assert_array_equal(ds.grain_species.values, species)  # grain id = fill order
+    np.testing.assert_allclose(ds.grain_radius.values, radius, rtol=1e-6)
+    moved = np.linalg.norm(ds.snapshot_position.values[2] - ds.snapshot_position.values[0], axis=1)
+    assert moved.max() > 1e-3  # the drum turned the bed between the first and last snapshots
+
+
+def test_only_configuration_and_argument_errors_exit_2(tmp_path, monkeypatch):
+    from bandsim import cli, runner
+
+    cfg = tmp_path / "ok.yaml"
+    cfg.write_text("n_grains: 300\ndrum_length: 0.04\n")
+    assert cli.main(["run", str(cfg), "-o", str(tmp_path / "out.txt")]) == 2  # argument error
+    assert cli.main(["run", str(tmp_path / "missing.yaml"), "-o", str(tmp_path / "o.nc")]) == 2
+
+    def numerical_bug(*args, **kwargs):
+        raise ValueError("math domain error")
+
+    monkeypatch.setattr(runner, "run_to_file", numerical_bug)
+    with pytest.raises(ValueError, match="math domain"):  # a bug shows its traceback, not exit 2
+        cli.main(["run", str(cfg), "-o", str(tmp_path / "o.nc")])
 
 
 def test_same_seed_same_threads_same_bits():

@@ -15,14 +15,13 @@ from bandsim import study
 from bandsim.params import RunConfig
 
 REPO = Path(__file__).resolve().parents[1]
-SCHEMA = REPO / "workflow" / "schemas" / "sweep.schema.yaml"
 
 
 def sweep(**changes) -> dict:
     base = {"drum_lengths": [0.1, 0.2], "contrasts": [0.5, 1.0], "seeds": [1, 2],
             "run": {"mu_ll": 0.6, "drum_radius": 0.048, "revolutions": 3}}
     base.update(changes)
-    return study.validate_sweep(base, SCHEMA)
+    return study.validate_sweep(base)
 
 
 def test_run_ids_are_readable_and_stable():
@@ -40,34 +39,43 @@ def test_expand_is_the_full_product_with_defaults_and_contrast():
     assert run.config["mu_ss"] == 0.3 and run.config["mu_ll"] == 0.6
     assert run.config["drum_length"] == 0.2 and run.config["seed"] == 2
     assert run.config["fill_fraction"] == RunConfig().fill_fraction  # engine default where absent
-    assert "threads" not in run.config
-    assert set(run.config) == {f.name for f in dataclasses.fields(RunConfig)} - {"threads"}
+    assert not set(study.RUNTIME_KEYS) & set(run.config)
+    assert set(run.config) == {f.name for f in dataclasses.fields(RunConfig)} - set(study.RUNTIME_KEYS)
     assert run.swept() == {"drum_length": 0.2, "contrast": 0.5, "seed": 2}
     # without mu_ll in run:, the engine's mu_ll is used
-    plain = study.expand_runs(study.validate_sweep({"drum_lengths": [0.2], "contrasts": [0.4], "seeds": [1]}, SCHEMA))
+    plain = study.expand_runs(study.validate_sweep({"drum_lengths": [0.2], "contrasts": [0.4], "seeds": [1]}))
     assert plain["L20cm_c0.40_s1"].config["mu_ss"] == pytest.approx(0.4 * RunConfig().mu_ll)
 
 
 def test_schema_run_keys_are_the_engine_keys():
-    schema = yaml.safe_load(SCHEMA.read_text())
+    schema = study.schema()
     run_keys = set(schema["properties"]["run"]["properties"])
-    assert run_keys == {f.name for f in dataclasses.fields(RunConfig)} - set(study.SWEPT_KEYS)
+    assert run_keys == {f.name for f in dataclasses.fields(RunConfig)}
     assert set(schema["properties"]["resources"]["properties"]) == set(study.RESOURCE_DEFAULTS)
     for key, value in study.RESOURCE_DEFAULTS.items():
         assert schema["properties"]["resources"]["properties"][key]["default"] == value
+    # the schema ships in the package (a non-editable install can validate a study)
+    assert study.default_schema_path().is_file() and "site-packages" in str(study.default_schema_path()) or \
+        "src/bandsim/schemas" in str(study.default_schema_path())
 
 
 @pytest.mark.parametrize("changes, text", [
     ({"seeds": []}, "seeds: [] should be non-empty"),
     ({"contrasts": [-1.0]}, "contrasts[0]"),
     ({"bogus": 1}, "'bogus' was unexpected"),
-    ({"run": {"seed": 4}}, "drum_length, mu_ss and seed are set by"),
     ({"run": {"fill_fraction": "lots"}}, "run.fill_fraction"),
+    ({"run": {"gamma0": 5e6}}, "run.gamma0: 5000000.0 is greater than the maximum"),
 ])
 def test_validate_sweep_names_the_key(changes, text):
     with pytest.raises(study.SweepError, match="invalid sweep config") as err:
         sweep(**changes)
     assert text in str(err.value)
+
+
+@pytest.mark.parametrize("key", ["seed", "drum_length", "mu_ss"])
+def test_keys_the_sweep_sets_are_refused_in_run(key):
+    with pytest.raises(study.SweepError, match=rf"run\.{key} is set by the sweep"):
+        study.expand_runs(sweep(run={key: 0.3 if key != "seed" else 4}))
 
 
 def test_engine_limits_fail_per_run_with_the_key():
@@ -101,13 +109,13 @@ def test_estimate_follows_grains_times_steps():
 
 
 def test_default_study_fits_the_budget_and_smoke_is_tiny():
-    default = study.Study.from_file(REPO / "config" / "sweep.yaml", SCHEMA)
+    default = study.Study.from_file(REPO / "config" / "sweep.yaml")
     sw = default.sweep
     assert len(sw["drum_lengths"]) >= 2 and len(sw["seeds"]) >= 2 and 1.0 in sw["contrasts"]
     cost = default.total_cost()
     # two cores, 60 minutes, at the nominal throughput with at least a 1.5x margin
     assert cost["core_seconds"] / 2 < 3600 / 1.5, cost
-    smoke = study.Study.from_file(REPO / "config" / "smoke.yaml", SCHEMA)
+    smoke = study.Study.from_file(REPO / "config" / "smoke.yaml")
     grains = [smoke.estimate(r)["n_grains"] for r in smoke.ids]
     assert 200 <= min(grains) and max(grains) <= 600
     assert smoke.total_cost()["core_seconds"] < 120
@@ -121,7 +129,8 @@ def test_write_run_config_only_on_change(tmp_path):
     os.utime(path, (1_000_000, 1_000_000))
     assert not study.write_run_config(cfg, path)
     assert path.stat().st_mtime == 1_000_000
-    assert RunConfig.from_yaml(path).to_dict() == {**cfg, "threads": 1}
+    runtime_defaults = {k: RunConfig().to_dict()[k] for k in study.RUNTIME_KEYS}
+    assert RunConfig.from_yaml(path).to_dict() == {**cfg, **runtime_defaults}
     assert study.write_run_config({**cfg, "mu_sw": 0.4}, path)
     assert path.stat().st_mtime != 1_000_000
 
@@ -185,3 +194,189 @@ def test_failed_simulation_leaves_no_file(tmp_path):
     assert study.run_simulation(config, out) == 4
     assert not out.exists() and not list(tmp_path.glob("*.nc")) and not list(tmp_path.glob(".cs.nc*"))
     assert not stale.exists()  # checkpoints of another configuration are removed
+
+
+# ---- layering: a partial configuration on the default study --------------------------------------
+def _write(path, data):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_partial_configuration_is_layered_on_the_default_study(tmp_path):
+    default = {"base": None, "drum_lengths": [0.1, 0.2], "contrasts": [0.5, 1.0], "seeds": [1, 2],
+               "run": {"drum_radius": 0.048, "mu_ll": 0.6, "revolutions": 50},
+               "resources": {"safety_factor": 3.0}}
+    _write(tmp_path / "config" / "sweep.yaml", default)
+    st = study.Study.from_config({"seeds": [5], "run": {"revolutions": 2}}, root=tmp_path)
+    assert st.ids == ["L10cm_c0.50_s5", "L10cm_c1.00_s5", "L20cm_c0.50_s5", "L20cm_c1.00_s5"]
+    cfg = st.runs["L10cm_c0.50_s5"].config
+    assert cfg["drum_radius"] == 0.048 and cfg["revolutions"] == 2 and cfg["mu_ss"] == 0.3  # run: merged key by key
+    assert st.resources["safety_factor"] == 3.0 and st.layers == [(tmp_path / "config" / "sweep.yaml").resolve()]
+    # nothing given: the default study itself
+    assert study.Study.from_config({}, root=tmp_path).ids == study.Study(study.validate_sweep(default)).ids
+    # base: null stands alone: the engine's defaults, not the default study's
+    alone = study.Study.from_config({"base": None, "drum_lengths": [0.4], "contrasts": [1.0], "seeds": [1]},
+                                    root=tmp_path)
+    assert alone.runs["L40cm_c1.00_s1"].config["drum_radius"] is None and alone.layers == []
+
+
+def test_another_design_replaces_the_base_design_whole(tmp_path):
+    _write(tmp_path / "config" / "sweep.yaml", {"drum_lengths": [0.1], "contrasts": [0.5], "seeds": [1, 2],
+                                                "run": {"drum_radius": 0.048}})
+    st = study.Study.from_config({"runs": {"B": {"mu_ss": 0.6, "mu_ll": 0.6}}}, root=tmp_path)
+    assert st.design == "runs" and st.ids == ["B"]  # no drum_lengths, contrasts or seeds inherited
+    assert st.runs["B"].config["drum_radius"] == 0.048  # run: still layered
+
+
+def test_base_files_chain_and_loops_are_refused(tmp_path):
+    _write(tmp_path / "a.yaml", {"base": "b.yaml", "seeds": [1]})
+    _write(tmp_path / "b.yaml", {"base": "a.yaml", "drum_lengths": [0.1], "contrasts": [1.0]})
+    with pytest.raises(study.SweepError, match="loop"):
+        study.Study.from_config({"base": "a.yaml"}, root=tmp_path)
+    _write(tmp_path / "b.yaml", {"base": None, "drum_lengths": [0.1], "contrasts": [1.0], "seeds": [3]})
+    st = study.Study.from_config({"base": "a.yaml", "run": {"revolutions": 1}}, root=tmp_path)
+    assert st.ids == ["L10cm_c1.00_s1"] and len(st.layers) == 2
+    with pytest.raises(study.SweepError, match="does not exist"):
+        study.Study.from_config({"base": "missing.yaml"}, root=tmp_path)
+
+
+# ---- designs --------------------------------------------------------------------------------------
+def test_sweep_of_any_axes_with_derived_axes():
+    st = study.Study(study.validate_sweep({
+        "sweep": {"mu_cap": [0.1, 1.0], "fill_fraction": [0.2, 0.35]}, "phase_axes": ["mu_cap", "fill_fraction"],
+        "seeds": [1], "run": {"drum_radius": 0.048, "drum_length": 0.1, "revolutions": 2}}))
+    assert st.ids == ["mu_cap0.10_fill_fraction0.20_s1", "mu_cap0.10_fill_fraction0.35_s1",
+                      "mu_cap1.00_fill_fraction0.20_s1", "mu_cap1.00_fill_fraction0.35_s1"]
+    run = st.runs["mu_cap1.00_fill_fraction0.35_s1"]
+    assert (run.config["mu_cap_s"], run.config["mu_cap_l"], run.config["fill_fraction"]) == (1.0, 1.0, 0.35)
+    assert run.swept() == {"mu_cap": 1.0, "fill_fraction": 0.35, "seed": 1}
+    assert st.phase_axes == ("mu_cap", "fill_fraction")
+    # the product design is a sweep over drum_length x contrast, with the same ids
+    same = study.Study(study.validate_sweep({"sweep": {"drum_length": [0.1], "contrast": [0.5]}, "seeds": [2],
+                                             "run": {"mu_ll": 0.6}}))
+    assert same.ids == ["L10cm_c0.50_s2"] and same.runs["L10cm_c0.50_s2"].config["mu_ss"] == 0.3
+
+
+@pytest.mark.parametrize("data, text", [
+    ({"sweep": {"colour": [1]}, "seeds": [1]}, "sweep.colour: unknown axis"),
+    ({"sweep": {"threads": [1, 2]}, "seeds": [1]}, "sweep.threads: unknown axis"),
+    ({"sweep": {"mu_cap": [0.1], "mu_cap_s": [0.2]}, "seeds": [1]}, "both set mu_cap_s"),
+    ({"sweep": {"mu_cap": [0.1]}, "seeds": [1], "run": {"mu_cap_l": 0.3}}, "run.mu_cap_l is set by the sweep (sweep.mu_cap)"),
+    ({"sweep": {"fill_fraction": [0.2, 0.3], "mu_ss": [0.3]}, "seeds": [1], "phase_axes": ["mu_ss", "drum_length"]},
+     "phase_axes: 'drum_length' is not an axis"),
+    ({"sweep": {"fill_fraction": [0.2]}}, "seeds is missing"),
+    ({"drum_lengths": [0.1], "seeds": [1]}, "contrasts is missing"),
+    ({"seeds": [1]}, "a study names one design"),
+    ({"runs": {"B": {}}, "seeds": [1], "run": {"seed": 3}}, "runs.B: seed is set by seeds"),
+    ({"runs": {"B": {"mu_ss": 20.0}}}, "runs.B.mu_ss: 20.0 is greater than the maximum"),
+    ({"runs": {"B": {"drum_radius": 0.005}}}, "run B (run=B, seed=1): drum_radius = 0.005 is too narrow"),
+    ({"runs": {"B b": {}}}, "does not match"),
+])
+def test_bad_designs_name_the_key(data, text):
+    with pytest.raises(study.SweepError) as err:
+        study.Study(study.validate_sweep(data))
+    assert text in str(err.value)
+
+
+def test_named_runs_with_their_own_keys_runtime_and_window():
+    st = study.Study(study.validate_sweep({
+        "runs": {"B": {"mu_ss": 0.6, "threads": 4, "max_overlap": 0.7},
+                 "C": {"mu_ss": 0.3, "analysis_window": [10, None]}},
+        "run": {"drum_length": 0.1, "revolutions": 40, "seed": 3}, "analysis": {"window": [5, 30]}}))
+    assert st.ids == ["B", "C"] and st.design == "runs" and st.phase_axes is None
+    b, c = st.runs["B"], st.runs["C"]
+    assert b.config["mu_ss"] == 0.6 and c.config["mu_ss"] == 0.3 and b.seed == c.seed == 3
+    assert b.threads == 4 and b.runtime == {"threads": 4, "max_overlap": 0.7, "checkpoint_every_rev": 4.0}
+    assert "max_overlap" not in b.config and "threads" not in b.config
+    assert b.analysis_window == (5, 30) and c.analysis_window == (10, None)
+    seeded = study.Study(study.validate_sweep({"runs": {"B": {}}, "seeds": [1, 2]}))
+    assert seeded.ids == ["B_s1", "B_s2"] and seeded.runs["B_s2"].seed == 2
+
+
+def test_the_study_checkpoints_every_run_by_default():
+    runs = study.expand_runs(sweep(run={"revolutions": 200, "drum_radius": 0.048}))
+    assert all(r.runtime["checkpoint_every_rev"] == study.STUDY_CHECKPOINT_EVERY_REV for r in runs.values())
+    short = study.expand_runs(sweep(run={"revolutions": 2, "drum_radius": 0.048, "checkpoint_every_rev": None}))
+    assert all(r.runtime["checkpoint_every_rev"] == 0.2 for r in short.values())
+    set_ = study.expand_runs(sweep(run={"checkpoint_every_rev": 1.5, "drum_radius": 0.048}))
+    assert all(r.runtime["checkpoint_every_rev"] == 1.5 for r in set_.values())
+
+
+def test_checkpoint_folder_follows_the_result_bits_only(tmp_path):
+    cfg = study.expand_runs(sweep())["L10cm_c0.50_s1"].config
+    out = tmp_path / "cs.nc"
+    base = study.checkpoint_dir_for(cfg, out)
+    assert study.checkpoint_dir_for(cfg, out, {"max_overlap": 0.8, "checkpoint_every_rev": 2.0}) == base
+    assert study.checkpoint_dir_for({**cfg, "mu_sw": 0.4}, out) != base
+    from bandsim.params import THREADS_BIT_NEUTRAL
+
+    assert (study.checkpoint_dir_for(cfg, out, {"threads": 2}) == base) == THREADS_BIT_NEUTRAL
+
+
+def test_paper_reproduce_and_endwall_configs():
+    rep = study.Study.from_file(REPO / "config" / "reproduce.yaml")
+    assert rep.ids == ["B", "C"]
+    for rid in rep.ids:
+        c = rep.runs[rid].run_config
+        assert (c.R_d, c.drum_length, c.fill_fraction, c.sample_every_rev) == (0.096, 0.4, 0.2, 0.1)
+        assert c.revolutions >= 150 and {40.0, 75.0, 110.0} <= set(c.snapshot_revolutions)
+        assert 12_500 <= c.n_small + c.n_large <= 13_500
+    assert rep.runs["B"].seed == rep.runs["C"].seed
+    walls = study.Study.from_file(REPO / "config" / "endwalls.yaml")
+    caps = {(r.config["mu_cap_s"], r.config["fill_fraction"]) for r in walls.runs.values()}
+    assert caps == {(m, f) for m in (0.1, 0.5, 1.0) for f in (0.2, 0.35)}
+    assert all(r.run_config.R_d == 0.096 and 20 <= r.run_config.revolutions <= 30 for r in walls.runs.values())
+
+
+def test_analysis_window_is_passed_to_the_analysis(monkeypatch):
+    from bandsim import analysis
+
+    seen = {}
+
+    def analyze_dataset(ds, window=None):
+        seen["window"] = window
+        return {"delta_seg": 0.1}
+
+    monkeypatch.setattr(analysis, "analyze_dataset", analyze_dataset, raising=False)
+    m = study.analyze_dataset(object(), window=[10, 75])
+    assert seen["window"] == (10, 75) and m["analysis_window"] == [10, 75]
+    monkeypatch.delattr(analysis, "analyze_dataset")
+    monkeypatch.setattr(analysis, "analyze", lambda ds: {"delta_seg": 0.2})
+    m = study.analyze_dataset(object(), window=[10, 75])
+    assert m["analysis_window_ignored"] is True and m["analysis_window"] == [10, 75]
+
+
+def test_summary_warns_when_engines_are_mixed(tmp_path, capsys):
+    paths = []
+    for i, digest in enumerate(["aa" * 32, "aa" * 32, "bb" * 32]):
+        p = tmp_path / f"m{i}.json"
+        p.write_text(json.dumps(_metrics(study.run_id(0.1, 1.0, i), 0.1, 1.0, i, engine_digest=digest)))
+        paths.append(p)
+    df = study.write_runs_csv(paths[:2], tmp_path / "one.csv")
+    assert "engine_digest" in df.columns and "different engines" not in capsys.readouterr().err
+    study.write_runs_csv(paths, tmp_path / "two.csv")
+    err = capsys.readouterr().err
+    assert "2 different engines" in err and "L10cm_c1.00_s2" in err
+
+
+def test_phase_diagrams_over_other_axes(tmp_path):
+    import pandas as pd
+
+    paths = []
+    for i, (cap, fill, seed) in enumerate([(0.1, 0.2, 1), (0.1, 0.2, 2), (1.0, 0.2, 1), (0.1, 0.35, 1)]):
+        m = _metrics(f"r{i}", 0.1, 1.0, seed, oscillating=bool(cap > 0.5))
+        m["sweep"] = {"mu_cap": cap, "fill_fraction": fill, "seed": seed}
+        p = tmp_path / f"m{i}.json"
+        p.write_text(json.dumps(m))
+        paths.append(p)
+    df = study.write_runs_csv(paths, tmp_path / "runs.csv")
+    assert list(df.columns[-2:]) == ["mu_cap", "fill_fraction"]
+    out = {k: tmp_path / k for k in ("o.csv", "o.png", "b.csv", "b.png")}
+    study.write_phase_diagrams(tmp_path / "runs.csv", out["o.csv"], out["o.png"], out["b.csv"], out["b.png"],
+                               axes=("mu_cap", "fill_fraction"))
+    osc = pd.read_csv(out["o.csv"])
+    assert list(osc.columns[:2]) == ["mu_cap", "fill_fraction"] and len(osc) == 3
+    cell = osc.set_index(["mu_cap", "fill_fraction"])
+    assert cell.loc[(0.1, 0.2), "n_seeds"] == 2 and cell.loc[(1.0, 0.2), "fraction_oscillating"] == 1.0
+    assert out["o.png"].stat().st_size > 0 and out["b.png"].stat().st_size > 0

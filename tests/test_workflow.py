@@ -22,26 +22,19 @@ import json
 import os
 import re
 import shutil
-import signal
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from wfhelpers import NEEDS_SNAKEMAKE, copy_workflow, job_counts, jobs_of, run_all, snakemake, write_yaml
 
-pytest.importorskip("snakemake")
+from bandsim import study
+from bandsim.params import RunConfig
 
-from bandsim import study  # noqa: E402
-from bandsim.params import RunConfig  # noqa: E402
+pytestmark = NEEDS_SNAKEMAKE
 
-REPO = Path(__file__).resolve().parents[1]
-SNAKEMAKE = Path(sys.executable).with_name("snakemake")
-WORKFLOW_PARTS = ("Snakefile", "config", "workflow", "profiles")
 SMOKE_TIMEOUT_S = 420  # the smoke study takes ~1.5 min here; a hang must fail, not wait
 SMOKE_CORES = os.environ.get("BANDSIM_SMOKE_CORES", "2")  # 1 on a machine that is busy
-DRY_TIMEOUT_S = 120
 
 METRIC_KEYS = {
     "rotations", "n_samples", "n_slices", "delta_seg", "delta_seg_left", "delta_seg_right",
@@ -58,75 +51,6 @@ PHASE_BAND_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs"] + [
 RUN_FIGURES = ("spacetime.png", "binary.png", "delta_seg.png")
 
 
-# ---- helpers -----------------------------------------------------------------------------------
-def copy_workflow(dst: Path) -> Path:
-    """Copy Snakefile, config/, workflow/ and profiles/ into ``dst`` (no results/, no .snakemake/)."""
-    dst.mkdir(parents=True, exist_ok=True)
-    for name in WORKFLOW_PARTS:
-        src = REPO / name
-        if src.is_dir():
-            shutil.copytree(src, dst / name, ignore=shutil.ignore_patterns("__pycache__"))
-        else:
-            shutil.copy2(src, dst / name)
-    return dst
-
-
-def _env() -> dict:
-    env = dict(os.environ)
-    env.pop("NUMBA_CACHE_DIR", None)  # each copy compiles into its own results/.numba_cache
-    env.pop("SLURM_CPUS_PER_TASK", None)
-    return env
-
-
-def start(args, cwd) -> subprocess.Popen:
-    """Start snakemake in its own process group (so that a timeout can kill all of it)."""
-    return subprocess.Popen([str(SNAKEMAKE), *args], cwd=cwd, env=_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
-
-
-def finish(proc: subprocess.Popen, timeout: float) -> tuple[int, str]:
-    """Wait for ``proc`` (hard timeout: the process group is killed and the test fails)."""
-    try:
-        out, _ = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        out, _ = proc.communicate()
-        pytest.fail(f"snakemake {proc.args[1:]} did not finish within {timeout} s:\n{out[-4000:]}")
-    return proc.returncode, out
-
-
-def snakemake(args, cwd, timeout=DRY_TIMEOUT_S) -> tuple[int, str]:
-    return finish(start(args, cwd), timeout)
-
-
-def run_all(calls: dict, cwd, timeout=DRY_TIMEOUT_S) -> dict:
-    """Run several snakemake calls concurrently: {name: args} -> {name: (rc, output)}."""
-    procs = {name: start(args, cwd) for name, args in calls.items()}
-    return {name: finish(proc, timeout) for name, proc in procs.items()}
-
-
-def job_counts(output: str) -> dict:
-    """Job counts from the 'Job stats' table of a snakemake run or dry run."""
-    counts = {}
-    for name, n in re.findall(r"^([a-z_]+)\s+(\d+)\s*$", output, flags=re.M):
-        counts.setdefault(name, int(n))
-    return counts
-
-
-def jobs_of(output: str, rule: str) -> set[str]:
-    """Run ids (wildcard ``run``) of the jobs of ``rule`` listed by a dry run."""
-    ids = set()
-    for block in re.split(r"\n(?=\[.*\d{4}\]\n)", output):
-        if re.search(rf"^(local)?rule {rule}:", block, flags=re.M):
-            ids.update(re.findall(r"wildcards: run=(\S+)", block))
-    return ids
-
-
-def write_yaml(data: dict, path: Path) -> Path:
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    return path
-
-
 # ---- 1. the smoke study --------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def smoke(tmp_path_factory):
@@ -134,7 +58,7 @@ def smoke(tmp_path_factory):
     root = copy_workflow(tmp_path_factory.mktemp("smoke"))
     rc, out = snakemake(["--cores", SMOKE_CORES, "--configfile", "config/smoke.yaml"], root, SMOKE_TIMEOUT_S)
     assert rc == 0, f"smoke study failed (rc {rc}):\n{out[-6000:]}"
-    return root, study.Study.from_file(root / "config" / "smoke.yaml", root / "workflow/schemas/sweep.schema.yaml"), out
+    return root, study.Study.from_file(root / "config" / "smoke.yaml"), out
 
 
 def test_smoke_study_outputs(smoke):
@@ -147,8 +71,8 @@ def test_smoke_study_outputs(smoke):
     sweep = st.sweep
     assert n == len(sweep["drum_lengths"]) * len(sweep["contrasts"]) * len(sweep["seeds"]) == 8
 
-    # the Numba cache was compiled once, before any simulation started
-    assert (results / ".numba_cache.done").is_file()
+    # the Numba cache was compiled once, before any simulation started; its marker names the engine
+    assert (root / study.numba_marker()).is_file()
     assert out.index("(Rule: numba_cache)") < out.index("rule simulate:")
 
     runs = pd.read_csv(results / "summary" / "runs.csv")
@@ -182,8 +106,10 @@ def test_smoke_study_outputs(smoke):
         assert list(series.columns) == ["rotation", "time_s", "delta_seg", "delta_seg_left", "delta_seg_right"]
         assert len(series) == metrics["n_samples"]
         cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
-        assert "threads" not in cfg and RunConfig.from_dict(cfg).to_dict()["seed"] == st.runs[rid].seed
+        assert not set(study.RUNTIME_KEYS) & set(cfg) and RunConfig.from_dict(cfg).to_dict()["seed"] == st.runs[rid].seed
         assert (run_dir / "cs.nc").is_file() and not list(run_dir.glob("cs.nc.checkpoint*"))
+        assert not (run_dir / "cs.partial.nc").exists()
+        assert metrics["engine_digest"] == study.engine_source_digest() and metrics["complete"] == 1
         assert (results / "logs" / "simulate" / f"{rid}.log").is_file()
         assert (results / "benchmarks" / "simulate" / f"{rid}.tsv").is_file()
         pngs += [run_dir / name for name in RUN_FIGURES]
@@ -217,13 +143,84 @@ def test_default_study_dry_run_lists_every_run(tmp_path):
                 for length in sweep["drum_lengths"] for c in sweep["contrasts"] for s in sweep["seeds"]}
     assert len(sweep["drum_lengths"]) >= 2 and len(sweep["seeds"]) >= 2
     assert len(sweep["contrasts"]) >= 2 and 1.0 in sweep["contrasts"]
+    # a marker of another engine (and a results folder) from an earlier study must survive parsing
+    stale = root / "results" / ".numba_cache.0123456789abcdef.done"
+    stale.parent.mkdir()
+    stale.write_text(json.dumps({"engine_digest": "0123456789abcdef"}))
+    before = _tree(root)
     rc, out = snakemake(["-n"], root)
     assert rc == 0, out[-4000:]
+    assert _tree(root) == before, "a dry run must leave the tree unchanged (parsing has no side effects)"
     counts = job_counts(out)
     assert counts["simulate"] == counts["analyze_run"] == counts["run_config"] == len(expected)
     assert counts["numba_cache"] == counts["summarize"] == counts["phase_diagrams"] == 1
     assert jobs_of(out, "simulate") == expected
-    assert not (root / "results").exists(), "a dry run must not create results/"
+
+
+def _tree(root):
+    """Every file and folder under root with its size and mtime (Snakemake's own .snakemake/ aside)."""
+    return {str(p.relative_to(root)): (p.is_dir(), p.stat().st_size if p.is_file() else 0, p.stat().st_mtime_ns)
+            for p in sorted(root.rglob("*")) if ".snakemake" not in p.relative_to(root).parts}
+
+
+def test_paper_runs_dry_run_with_cluster_resources(tmp_path):
+    root = copy_workflow(tmp_path / "wf")
+    st = study.Study.from_file(root / "config" / "paper.yaml")
+    assert st.ids == ["A", "B", "C"]
+    grains = {r: st.estimate(r)["n_grains"] for r in st.ids}
+    assert 50_000 <= grains["A"] <= 54_000 and 12_500 <= grains["B"] == grains["C"] <= 13_500
+    a, b, c = (st.runs[r].run_config for r in st.ids)
+    assert (a.drum_length, b.drum_length, c.drum_length) == (1.6, 0.4, 0.4)
+    assert a.R_d == b.R_d == 0.096 and a.fill_fraction == 0.2 and a.dt_fraction == 30 and a.sample_every_rev == 0.1
+    assert {a.mu_ss, a.mu_ll, a.mu_SL, a.mu_sw, a.mu_lw} == {0.5} and {b.mu_ss, b.mu_ll, b.mu_SL, b.mu_sw, b.mu_lw} == {0.6}
+    assert (c.mu_ss, c.mu_ll, c.mu_SL, c.mu_sw, c.mu_lw, c.seed) == (0.3, 0.6, pytest.approx(0.45), 0.5, 0.5, b.seed)
+    assert 100 <= a.revolutions <= 1000
+    rc, out = snakemake(["-n", "--cores", "16", "--configfile", "config/paper.yaml"], root)
+    assert rc == 0, out[-4000:]
+    assert jobs_of(out, "simulate") == {"A", "B", "C"} and "phase_diagrams" not in job_counts(out)
+    for block in re.split(r"\n(?=\[.*\d{4}\]\n)", out):
+        match = re.search(r"wildcards: run=(\S+)", block)
+        if re.search(r"^rule simulate:", block, flags=re.M) and match:
+            est, run = st.estimate(match.group(1)), st.runs[match.group(1)]
+            resources = re.search(r"resources: (.*)", block).group(1)
+            assert f"runtime={est['runtime_min']}" in resources and f"mem_mb={est['mem_mb']}" in resources
+            assert re.search(rf"threads: {run.threads}\b", block), block
+    assert st.estimate("A")["runtime_min"] > st.estimate("B")["runtime_min"] > 60  # a cluster's job
+    assert not (root / "results").exists()
+
+
+def test_partial_configfile_is_layered_on_the_default_study(tmp_path):
+    """A --configfile without `base:` changes only what it names: the default study's drum radius
+    and lengths stay (they used to fall back to the engine's 9.6 cm and four times the grains)."""
+    root = copy_workflow(tmp_path / "wf")
+    write_yaml({"seeds": [7], "run": {"revolutions": 3}}, root / "config" / "partial.yaml")
+    target = "results/runs/L10cm_c0.50_s7/config.yaml"
+    rc, out = snakemake(["--cores", "1", "--configfile", "config/partial.yaml", target], root)
+    assert rc == 0, out[-4000:]
+    assert "layered on" in out and "sweep.yaml" in out
+    cfg = yaml.safe_load((root / target).read_text())
+    default = yaml.safe_load((root / "config" / "sweep.yaml").read_text())["run"]
+    assert cfg["drum_radius"] == default["drum_radius"] == 0.048 and cfg["revolutions"] == 3
+    assert cfg["seed"] == 7 and cfg["fill_fraction"] == default["fill_fraction"]
+
+
+def test_broken_accuracy_settings_stop_only_the_accuracy_target(tmp_path):
+    root = copy_workflow(tmp_path / "wf")
+    (root / "config" / "accuracy.yaml").write_text("dt_fractions: [3]\nbogus: 1\n")
+    res = run_all({"main": ["-n", "--configfile", "config/smoke.yaml"],
+                   "accuracy": ["-n", "--configfile", "config/smoke.yaml", "accuracy"]}, root)
+    assert res["main"][0] == 0, res["main"][1][-3000:]
+    rc, out = res["accuracy"]
+    assert rc != 0 and "invalid accuracy settings" in out and "bogus" in out, out[-3000:]
+
+
+def test_sweep_of_other_keys_dry_runs(tmp_path):
+    root = copy_workflow(tmp_path / "wf")
+    st = study.Study.from_file(root / "config" / "endwalls.yaml")
+    assert st.phase_axes == ("mu_cap", "fill_fraction") and len(st.ids) == 6
+    rc, out = snakemake(["-n", "--configfile", "config/endwalls.yaml"], root)
+    assert rc == 0, out[-4000:]
+    assert jobs_of(out, "simulate") == set(st.ids) and job_counts(out)["phase_diagrams"] == 1
 
 
 # ---- 3. bad sweep files ---------------------------------------------------------------------------
@@ -238,12 +235,15 @@ def _set_run(key, value):
 BAD_SWEEPS = {  # case: (change to config/smoke.yaml, text the message must contain)
     "unknown_key": (_set("colour", "red"), "'colour' was unexpected"),
     "unknown_run_key": (_set_run("fill_fration", 0.3), "'fill_fration' was unexpected"),
-    "swept_key_in_run": (_set_run("seed", 3), "'seed' was unexpected"),
+    "swept_key_in_run": (_set_run("seed", 3), "run.seed is set by the sweep (seeds)"),
+    "two_designs": (_set("runs", {"B": {"mu_ss": 0.6}}), "a study names one design"),
     "wrong_type": (_set("seeds", [1, 2.5]), "seeds[1]: 2.5 is not of type 'integer'"),
     "wrong_type_run": (_set_run("revolutions", "many"), "run.revolutions: 'many' is not of type 'number'"),
     "empty_list": (_set("drum_lengths", []), "drum_lengths: [] should be non-empty"),
     "contrast_out_of_range": (_set("contrasts", [0.0, 1.0]), "contrasts[0]: 0.0 is less than or equal to"),
     "length_out_of_range": (_set("drum_lengths", [0.05, 12.0]), "drum_lengths[1]: 12.0 is greater than"),
+    "gamma0_out_of_range": (_set_run("gamma0", 2e6), "run.gamma0: 2000000.0 is greater than the maximum"),
+    "new_key_wrong": (_set_run("friction_solver", "lammps"), "run.friction_solver: 'lammps' is not one of"),
     "duplicate_value": (_set("contrasts", [0.5, 0.5]), "contrasts: [0.5, 0.5] has non-unique elements"),
     "engine_range": (_set_run("drum_radius", 0.005), "drum_radius = 0.005 is too narrow"),
 }
@@ -284,6 +284,8 @@ def test_rerun_only_what_changed(smoke):
     physics["run"]["mu_sw"] = 0.4
     runtime_only = copy.deepcopy(base)
     runtime_only["run"]["threads"] = 2
+    runtime_only["run"]["max_overlap"] = 0.5  # keys that change no result bit are runtime keys
+    runtime_only["run"]["checkpoint_every_rev"] = 1.0
     runtime_only["resources"]["safety_factor"] = 3.0
     calls = {"same": ["-n", "--configfile", "config/smoke.yaml"]}
     for name, data in (("plus_seed", plus_seed), ("physics", physics), ("runtime_only", runtime_only)):
@@ -311,8 +313,8 @@ def test_rerun_only_what_changed(smoke):
 # ---- 5. SLURM profiles ---------------------------------------------------------------------------
 def test_slurm_profiles_dry_run(tmp_path):
     root = copy_workflow(tmp_path / "wf")
-    st = study.Study.from_file(root / "config" / "sweep.yaml", root / "workflow/schemas/sweep.schema.yaml")
-    smoke = study.Study.from_file(root / "config" / "smoke.yaml", root / "workflow/schemas/sweep.schema.yaml")
+    st = study.Study.from_file(root / "config" / "sweep.yaml")
+    smoke = study.Study.from_file(root / "config" / "smoke.yaml")
     res = run_all({"slurm": ["-n", "--profile", "profiles/slurm"],
                    "local": ["-n", "--profile", "profiles/slurm-local", "--configfile", "config/smoke.yaml"]}, root)
     for name, (rc, out) in res.items():

@@ -110,14 +110,28 @@ def load(directory, config_hash: str, warn=print) -> dict | None:
     return None
 
 
-def restore(system, ck: dict) -> None:
-    """Put a checkpoint's state into a System built from the same config."""
+def state_of(ck: dict) -> dict:
+    """The System state (``System.state()``) a loaded checkpoint holds."""
     state = {k[len("state_"):]: v for k, v in ck.items() if k.startswith("state_")}
     state.update({k: ck["meta"][k] for k in ck["meta"]["state_scalars"]})
+    return state
+
+
+def restore(cfg, ck: dict):
+    """A System of ``cfg`` continuing from a loaded checkpoint (System.from_state where the engine
+    has it, else from_config on the state's positions, then load_state)."""
+    from .system import System
+
+    state = state_of(ck)
     try:
+        if hasattr(System, "from_state"):
+            return System.from_state(cfg, state)
+        system = System.from_config(cfg, state["pos"], state["radius"], state["species"])
         system.load_state(state)
-    except ValueError as exc:
-        raise CheckpointError(f"checkpoint {ck.get('path', '')}: {exc}") from None
+        return system
+    except (KeyError, ValueError) as exc:
+        raise CheckpointError(f"checkpoint {ck.get('path', '')} does not fit this engine's state "
+                              f"({exc}); run with --fresh to start over") from None
 
 
 def clear(directory) -> None:

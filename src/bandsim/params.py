@@ -211,6 +211,7 @@ class RunConfig:
                                                null_means="no snapshots")
     settle_speed: float = param(0.01, "m/s", "settled when total KE < (1/2) M_total settle_speed^2", "(0, 1e3]")
     settle_max_time: float = param(10.0, "s", "give up settling after this simulated time", "(0, 1e6]")
+    # resolved when the config is made (__post_init__): cfg.max_overlap is the bound in force
     max_overlap: float | None = param(None, "1", "stop when an overlap exceeds this fraction of the smaller "
                                       "radius", "(0, 1)", kind="float", bit_neutral=True,
                                       null_means="min(0.9, 1.5 x the overlap of an impact at sqrt(4 g R_d) + 2 pi f R_d)")
@@ -220,6 +221,23 @@ class RunConfig:
                                                bit_neutral=True, null_means="checkpoints only on SIGTERM/SIGINT")
 
     # ---- construction -------------------------------------------------------------------
+    def __post_init__(self):
+        # max_overlap: null in a config means "derived from the model". The engine reads
+        # cfg.max_overlap, so the derived bound is filled in here; to_dict() gives null back (the
+        # config as written), so a changed geometry (replace) derives it again.
+        if self.max_overlap is None:
+            try:
+                bound = min(OVERLAP_CEILING, OVERLAP_MARGIN * self.impact_overlap)
+            except (ArithmeticError, ValueError, TypeError):
+                return  # parameters out of range: validate() names them
+            object.__setattr__(self, "max_overlap", bound)
+            object.__setattr__(self, "_max_overlap_derived", True)
+
+    @property
+    def max_overlap_derived(self) -> bool:
+        """Whether max_overlap was derived from the model (null in the config)."""
+        return getattr(self, "_max_overlap_derived", False)
+
     @classmethod
     def from_dict(cls, data: dict | None) -> "RunConfig":
         """Validate a mapping (e.g. parsed YAML) and build a config; raises ConfigError."""
@@ -255,7 +273,10 @@ class RunConfig:
 
     def to_dict(self) -> dict:
         """Every key as given (None where a default is derived); plain YAML/JSON types."""
-        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
+        d = {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
+        if self.max_overlap_derived:
+            d["max_overlap"] = None
+        return d
 
     def resolved(self) -> dict:
         """Every parameter with the None defaults filled in (what the run actually uses)."""
@@ -269,7 +290,7 @@ class RunConfig:
             skin=self.skin_m,
             slice_width=self.slice_width_m,
             n_grains=self.n_small + self.n_large,
-            max_overlap=self.max_overlap_bound,
+            max_overlap=self.max_overlap,
         )
         return d
 
@@ -328,6 +349,9 @@ class RunConfig:
                     f"snapshot_revolutions[{k}] = {rev!r} lies beyond the run's end; allowed: "
                     f"0 <= snapshot revolution <= revolutions = {self.revolutions!r}"
                 )
+        if self.max_overlap is None:
+            raise ConfigError("max_overlap = null could not be derived from these parameters; give max_overlap "
+                              "(0 < max_overlap < 1)")
         if self.n_small < 1 or self.n_large < 1:
             raise ConfigError(
                 f"the config gives N_S = {self.n_small}, N_L = {self.n_large}: both species need at least one "
@@ -383,14 +407,6 @@ class RunConfig:
     @property
     def slice_width_m(self) -> float:
         return 2.0 * self.R_L if self.slice_width is None else float(self.slice_width)
-
-    @property
-    def max_overlap_bound(self) -> float:
-        """The overlap (fraction of the smaller radius) beyond which a run stops: max_overlap, or
-        when null min(OVERLAP_CEILING, OVERLAP_MARGIN x impact_overlap)."""
-        if self.max_overlap is not None:
-            return float(self.max_overlap)
-        return min(OVERLAP_CEILING, OVERLAP_MARGIN * self.impact_overlap)
 
     @property
     def impact_speed(self) -> float:

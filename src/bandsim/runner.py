@@ -150,16 +150,11 @@ def check_threads(threads: int) -> None:
                             f"{available} (NUMBA_NUM_THREADS)")
 
 
-def new_system(cfg: RunConfig, pos, radius, species) -> System:
-    """A System for ``cfg``; the overlap bound is the resolved one (max_overlap may be null)."""
-    return System.from_config(cfg, pos, radius, species, max_overlap=cfg.max_overlap_bound)
-
-
 def prepare(cfg: RunConfig, progress=None) -> System:
     """A settled bed in the resting drum, ready to rotate."""
     rng = np.random.default_rng(cfg.seed)
     pos, radius, species = rain(cfg, rng)
-    system = new_system(cfg, pos, radius, species)
+    system = System.from_config(cfg, pos, radius, species)
     settle(system, cfg, progress=progress)
     system.time = 0.0  # time counts from the start of rotation
     system.steps = 0
@@ -374,8 +369,7 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
         else:
             ck = checkpoint.load(checkpoint_dir, cfg.config_hash(), warn=lambda m: print(m, file=sys.stderr))
     if ck is not None:
-        system = new_system(cfg, ck["state_pos"], ck["state_radius"], ck["state_species"])
-        checkpoint.restore(system, ck)
+        system = checkpoint.restore(cfg, ck)
         recorder = Recorder.from_extra(cfg, ck)
         wall_before = ck["meta"]["rotation_wall_s"]
         last = (ck["path"], system.time * cfg.rotation_rate)
@@ -403,7 +397,7 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
         partial = recorder.dataset(system, attrs(), complete=False, stop_reason=str(exc))
         path, rev = ckpts.last if ckpts.last else (None, None)
         raise RunStopped(str(exc), partial, path, rev, overlap="max_overlap" in str(exc),
-                         worst_overlap=system.worst_overlap, bound=cfg.max_overlap_bound) from exc
+                         worst_overlap=system.worst_overlap, bound=cfg.max_overlap) from exc
     finally:
         bar.close()
     return recorder.dataset(system, attrs())
