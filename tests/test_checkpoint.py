@@ -166,6 +166,53 @@ def test_checkpoint_of_another_config_is_refused_unless_fresh(tmp_path, referenc
     _same_data(out, reference)
 
 
+# ---- the state of a System is all a resume needs ------------------------------------------------------
+@pytest.fixture(scope="module")
+def rotating():
+    from bandsim.runner import prepare
+
+    cfg = RunConfig.from_dict(dict(n_grains=300, drum_length=0.04, seed=4))
+    system = prepare(cfg)
+    system.omega_drum = cfg.omega_drum
+    system.run(1500)
+    return cfg, system
+
+
+def test_every_array_of_a_system_is_state_or_declared_work(rotating):
+    """Fails when an array is added to System without saying whether the next step reads it."""
+    from bandsim.system import System
+
+    _, system = rotating
+    arrays = {k for k, v in vars(system).items() if isinstance(v, np.ndarray)}
+    state, work = set(System.STATE_ARRAYS), set(System.WORK_ARRAYS)
+    assert not state & work, state & work
+    assert arrays - state - work == set(), ("add these arrays to System.STATE_ARRAYS (the next step reads "
+                                            "them) or System.WORK_ARRAYS (refilled before use, or constants)")
+    assert state | work <= arrays, (state | work) - arrays
+
+
+def test_state_alone_continues_the_run_bit_for_bit(rotating):
+    """A fresh System of the same config given only state() continues exactly as the original:
+    an array the next step reads but left out of STATE_ARRAYS (e.g. declared a work array) fails."""
+    import copy
+
+    from bandsim.system import System
+
+    cfg, a = rotating
+    state = copy.deepcopy(a.state())
+    if hasattr(System, "from_state"):
+        b = System.from_state(cfg, state)
+    else:
+        b = System.from_config(cfg, state["pos"], state["radius"], state["species"])
+        b.load_state(state)
+    b.omega_drum = a.omega_drum
+    for s in (a, b):
+        s.run(3000)
+    for name in ("pos", "vel"):
+        np.testing.assert_array_equal(a.by_id(getattr(a, name)), b.by_id(getattr(b, name)))
+    assert (a.time, a.steps) == (b.time, b.steps)
+
+
 # ---- a run the engine stops keeps what it computed, and resumes ------------------------------------
 # A faster drum (1.5 rev/s): its avalanches overlap clearly more than the settling bed does, so a
 # bound between the two stops the rotating run, not the fill.

@@ -130,6 +130,11 @@ class System:
                     "species", "grain_id", "mobility", "ft_wall", "pos_at_build", "nbr", "n_nbr",
                     "ft_pair", "need_rebuild")
     STATE_SCALARS = ("time", "steps", "worst_overlap", "omega_drum")
+    # The other arrays: constants of the config and buffers the kernels refill before reading
+    # (tests/test_checkpoint.py: every array attribute is in exactly one of the two tuples).
+    WORK_ARRAYS = ("mu", "grid_lo", "ncell", "block_start", "force", "torque", "ncont", "old_nbr",
+                   "old_n_nbr", "old_ft", "ghost", "ghost_hi", "block_max_overlap", "block_worst_grain",
+                   "block_disp", "block_bad", "status")
 
     def state(self) -> dict:
         """The full dynamical state as one mapping of names to arrays and scalars: enough to
