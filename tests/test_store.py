@@ -85,7 +85,7 @@ def _dataset(cfg: RunConfig, n_time=3, snapshots=True, **kw):
                      species=[1, 0, 0, 0, 0], radius=[cfg.R_L] + [cfg.r_small] * 4)
     extra = dict(n_small=4, n_large=1, dt=cfg.dt, steps=10, wall_time_s=1.0)
     return make_dataset(samples, 0.5 * (edges[1:] + edges[:-1]), 0.5 * (gaps[1:] + gaps[:-1]),
-                        cfg.resolved(), extra, snapshots=snaps, engine_digest="ab" * 32, **kw)
+                        cfg.resolved(), extra, snapshots=snaps, engine_digest="ab" * 32, z_edges=edges, **kw)
 
 
 def test_dataset_follows_schema_2(tmp_path):
@@ -102,6 +102,10 @@ def test_dataset_follows_schema_2(tmp_path):
         assert ds.snapshot_position.dims == ("snapshot", "grain", "xyz") and ds.snapshot_position.dtype == np.float32
         assert ds.grain_species.dtype == np.int8 and ds.grain_radius.dtype == np.float32
         assert list(ds.snapshot_rotation.values) == [0.0, 0.2]
+        # the slice edges, as CF bounds of z (the one definition: RunConfig.slice_edges)
+        assert ds.z.attrs["bounds"] == "z_bounds"
+        np.testing.assert_array_equal(ds.z_bounds.values[:, 0], cfg.slice_edges()[:-1])
+        np.testing.assert_array_equal(ds.z_bounds.values[:, 1], cfg.slice_edges()[1:])
         # missing values: absent attributes, JSON null in config_json (never the string "none")
         assert "checkpoint_every_rev" not in ds.attrs
         assert json.loads(ds.attrs["config_json"])["checkpoint_every_rev"] is None
@@ -109,7 +113,7 @@ def test_dataset_follows_schema_2(tmp_path):
         assert ds.attrs["caps_rotate"] == 1 and ds.attrs["friction_solver"] == "implicit"
         assert list(ds.attrs["snapshot_revolutions"]) == [0.0, 0.2]
         for name in list(ds.coords) + list(ds.data_vars):
-            assert "long_name" in ds[name].attrs, name
+            assert "long_name" in ds[name].attrs or name == "z_bounds", name
     no_snap = _dataset(RunConfig(drum_length=0.1), snapshots=False, complete=False, stop_reason="stopped")
     assert "snapshot" not in no_snap.dims and no_snap.attrs["complete"] == 0 and no_snap.attrs["stop_reason"] == "stopped"
 

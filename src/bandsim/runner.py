@@ -258,7 +258,7 @@ class Recorder:
         return make_dataset(samples, 0.5 * (self.edges[1:] + self.edges[:-1]),
                             0.5 * (self.gap_edges[1:] + self.gap_edges[:-1]), cfg.resolved(), extra_attrs,
                             snapshots=snaps, complete=complete, stop_reason=stop_reason,
-                            engine_digest=engine_digest())
+                            engine_digest=engine_digest(), z_edges=self.edges)
 
 
 # ---- hooks around the loop -----------------------------------------------------------------------

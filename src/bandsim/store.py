@@ -64,9 +64,10 @@ def _var(name: str, data, table=None):
 
 def make_dataset(samples: dict, z_centres, gap_centres, resolved: dict, extra_attrs: dict,
                  snapshots: dict | None = None, complete: bool = True, stop_reason: str = "",
-                 engine_digest: str = "") -> xr.Dataset:
+                 engine_digest: str = "", z_edges=None) -> xr.Dataset:
     """Assemble a run Dataset following docs/schema.md.
 
+    ``z_edges`` (m, len(z) + 1): the slice edges, stored as the CF bounds ``z_bounds`` of z.
     ``samples``: ``time``, ``rotation`` and every name of SAMPLED, stacked over the samples.
     ``snapshots`` (or None): ``rotation``, ``time``, ``position`` (snapshot, grain, 3) by grain id,
     ``species`` and ``radius`` (grain). ``resolved``: RunConfig.resolved()."""
@@ -85,6 +86,11 @@ def make_dataset(samples: dict, z_centres, gap_centres, resolved: dict, extra_at
             snapshots["position"], (len(snapshots["rotation"]), -1, 3)))
         data_vars["grain_species"] = _var("grain_species", snapshots["species"])
         data_vars["grain_radius"] = _var("grain_radius", snapshots["radius"])
+    if z_edges is not None:
+        edges = np.asarray(z_edges, dtype=np.float64)
+        # CF: a bounds variable takes its meaning and units from z (no attributes of its own)
+        data_vars["z_bounds"] = (("z", "nv"), np.column_stack([edges[:-1], edges[1:]]))
+        coords["z"][2]["bounds"] = "z_bounds"
     ds = xr.Dataset(data_vars=data_vars, coords=coords)
     attrs = {
         "Conventions": CONVENTIONS,
@@ -121,7 +127,7 @@ def _encoding(ds: xr.Dataset) -> dict:
     NaN marks a missing float (r_mean_s/l in a slice without that species)."""
     enc = {}
     for name, var in ds.variables.items():
-        if name in ds.coords or not np.issubdtype(var.dtype, np.floating):
+        if name in ds.coords or name == "z_bounds" or not np.issubdtype(var.dtype, np.floating):
             enc[name] = {"_FillValue": None}
     return enc
 
