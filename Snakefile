@@ -35,7 +35,7 @@ os.environ.setdefault("NUMBA_CACHE_DIR", str(Path("results/.numba_cache").resolv
 # netCDF/HDF5 on network file systems: file locking often fails there and is not needed here.
 os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 # The cache marker is named by the engine's source digest: after an engine change it is simply
-# missing, and rule numba_cache makes it (existing runs do not rerun: their input is ancient()).
+# missing; rule numba_cache makes it, and the simulations rerun with the new engine.
 NUMBA_DONE = study.numba_marker()
 
 wildcard_constraints:

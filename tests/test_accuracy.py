@@ -28,7 +28,7 @@ def test_accuracy_target_on_reduced_setting(tmp_path):
     root = copy_workflow(tmp_path / "acc")
     cfg = root / "config" / "accuracy_tiny.yaml"
     cfg.write_text(yaml.safe_dump(TINY))
-    rc, out = finish(start(["--cores", "2", "--config", "accuracy=config/accuracy_tiny.yaml", "accuracy"], root), 600)
+    rc, out = finish(start(["accuracy", "--cores", "2", "--config", "accuracy=config/accuracy_tiny.yaml"], root), 600)
     assert rc == 0, out[-4000:]
     table = pd.read_csv(root / "results" / "accuracy" / "speed_vs_error.csv")
     assert list(table.setting) == ["ndt10", "ndt20", "ndt20_skin0.8", "ndt20_stiff0.05"]

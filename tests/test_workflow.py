@@ -195,7 +195,7 @@ def test_partial_configfile_is_layered_on_the_default_study(tmp_path):
     root = copy_workflow(tmp_path / "wf")
     write_yaml({"seeds": [7], "run": {"revolutions": 3}}, root / "config" / "partial.yaml")
     target = "results/runs/L10cm_c0.50_s7/config.yaml"
-    rc, out = snakemake(["--cores", "1", "--configfile", "config/partial.yaml", target], root)
+    rc, out = snakemake([target, "--cores", "1", "--configfile", "config/partial.yaml"], root)
     assert rc == 0, out[-4000:]
     assert "layered on" in out and "sweep.yaml" in out
     cfg = yaml.safe_load((root / target).read_text())
@@ -208,7 +208,7 @@ def test_broken_accuracy_settings_stop_only_the_accuracy_target(tmp_path):
     root = copy_workflow(tmp_path / "wf")
     (root / "config" / "accuracy.yaml").write_text("dt_fractions: [3]\nbogus: 1\n")
     res = run_all({"main": ["-n", "--configfile", "config/smoke.yaml"],
-                   "accuracy": ["-n", "--configfile", "config/smoke.yaml", "accuracy"]}, root)
+                   "accuracy": ["accuracy", "-n", "--configfile", "config/smoke.yaml"]}, root)
     assert res["main"][0] == 0, res["main"][1][-3000:]
     rc, out = res["accuracy"]
     assert rc != 0 and "invalid accuracy settings" in out and "bogus" in out, out[-3000:]

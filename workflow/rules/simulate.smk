@@ -4,8 +4,9 @@
 rule numba_cache:
     # Compile every Numba kernel once (one SS impact + a 60-grain drum) into NUMBA_CACHE_DIR before
     # any simulation starts, so that parallel jobs never compile (and write) the cache at the same
-    # time. Its output is named by the engine's digest, so an engine change makes it again; the
-    # simulations take it as ancient() input and do not rerun. On SLURM it runs on a compute node.
+    # time. Its output is named by the engine's digest, so an engine change makes it again, and
+    # with it every simulation (their input is remade: results of two engines are never mixed).
+    # On SLURM it runs on a compute node (the cache is specific to the CPU).
     output:
         NUMBA_DONE,
     log:
