@@ -13,7 +13,8 @@ from bandsim import accuracy
 
 TINY = {
     "base": {"n_grains": 250, "drum_radius": 0.036, "drum_length": 0.04, "fill_fraction": 0.25,
-             "revolutions": 0.4, "sample_every_rev": 0.1, "slice_width": 0.005},
+             "revolutions": 0.4, "sample_every_rev": 0.1, "slice_width": 0.005,
+             "max_overlap": 0.3},  # a fixed bound, which the softest setting exceeds
     "dt_fractions": [10, 20],
     "reference": "ndt20",
     "shortcut_dt_fraction": 20,

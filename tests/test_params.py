@@ -202,7 +202,7 @@ def test_derived_overlap_bound_of_the_papers_drum():
     assert c.impact_overlap == pytest.approx(0.4105, abs=1e-3)
     assert c.max_overlap == pytest.approx(0.616, abs=1e-3) and c.max_overlap_derived
     # the SL value from the pair constants of NOTES.md: v sqrt(m_eff/k) / R_S
-    reff, meff, k = 1.6e-3, 3.088e-5, 160.0
+    meff, k = 3.088e-5, 160.0  # SL: m_eff (kg), k (N/m)
     assert c.impact_overlap == pytest.approx(2.2425 * (meff / k) ** 0.5 / 2.4e-3, rel=2e-3)
     assert RunConfig(max_overlap=0.3).max_overlap == 0.3 and not RunConfig(max_overlap=0.3).max_overlap_derived
     assert RunConfig(drum_radius=0.4).max_overlap == 0.9  # the ceiling

@@ -18,7 +18,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from test_workflow import REPO, copy_workflow, snakemake, write_yaml
+from wfhelpers import REPO, copy_workflow, snakemake, write_yaml
 
 pytestmark = pytest.mark.slurm
 

@@ -69,9 +69,9 @@ def load_config(path) -> dict:
     schema = yaml.safe_load((files("bandsim") / "schemas" / "accuracy.schema.yaml").read_text())
     errors = list(Draft202012Validator(schema).iter_errors(acc))
     if errors:
-        where = lambda e: ".".join(str(p) for p in e.absolute_path) or "(top level)"  # noqa: E731
+        where = [".".join(str(p) for p in e.absolute_path) or "(top level)" for e in errors]
         raise AccuracyConfigError(f"invalid accuracy settings {path}: "
-                                  + "; ".join(f"{where(e)}: {e.message}" for e in errors))
+                                  + "; ".join(f"{w}: {e.message}" for w, e in zip(where, errors)))
     for key, spec in schema["properties"].items():
         if "default" in spec:
             acc.setdefault(key, spec["default"])
