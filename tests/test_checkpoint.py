@@ -166,6 +166,19 @@ def test_checkpoint_of_another_config_is_refused_unless_fresh(tmp_path, referenc
     _same_data(out, reference)
 
 
+def test_checkpoint_cadence_changes_no_bit(tmp_path):
+    """checkpoint_every_rev is out of the config hash: it must not change a bit, the clock included."""
+    import bandsim
+
+    run = dict(n_grains=300, drum_length=0.04, revolutions=0.3, sample_every_rev=0.05, seed=2)
+    plain = bandsim.simulate(run)
+    for every in (0.011, 0.033, 0.07):  # checkpoints that once split chunks (and the clock's sums)
+        ckpt = bandsim.simulate(dict(run, checkpoint_every_rev=every), checkpoint_dir=tmp_path / f"ck{every}")
+        for name in DATA:
+            np.testing.assert_array_equal(plain[name].values, ckpt[name].values)
+        assert (tmp_path / f"ck{every}" / checkpoint.LATEST).exists()
+
+
 # ---- the state of a System is all a resume needs ------------------------------------------------------
 @pytest.fixture(scope="module")
 def rotating():

@@ -166,9 +166,12 @@ def steps_per_sample(cfg: RunConfig) -> int:
 
 
 def steps_per_checkpoint(cfg: RunConfig) -> int | None:
+    """Steps between periodic checkpoints: a whole number of sampling intervals (the nearest to
+    checkpoint_every_rev). Checkpoints then fall on samples, which end a chunk of steps anyway, so
+    the cadence changes no bit (the engine's clock sums the steps of each chunk)."""
     if cfg.checkpoint_every_rev is None:
         return None
-    return max(1, int(round(cfg.checkpoint_every_rev / cfg.rotation_rate / cfg.dt)))
+    return steps_per_sample(cfg) * max(1, int(round(cfg.checkpoint_every_rev / cfg.sample_every_rev)))
 
 
 def n_samples(cfg: RunConfig) -> int:
