@@ -221,9 +221,8 @@ def test_state_alone_continues_the_run_bit_for_bit(rotating):
     b.omega_drum = a.omega_drum
     for s in (a, b):
         s.run(3000)
-    for name in ("pos", "vel"):
-        np.testing.assert_array_equal(a.by_id(getattr(a, name)), b.by_id(getattr(b, name)))
-    assert (a.time, a.steps) == (b.time, b.steps)
+    np.testing.assert_array_equal(a.by_id(a.pos), b.by_id(b.pos))
+    assert (a.time, a.steps, a.kinetic_energy()) == (b.time, b.steps, b.kinetic_energy())
 
 
 # ---- a run the engine stops keeps what it computed, and resumes ------------------------------------

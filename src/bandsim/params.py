@@ -217,7 +217,8 @@ class RunConfig:
                                       null_means="min(0.9, 1.5 x the overlap of an impact at sqrt(4 g R_d) + 2 pi f R_d)")
     seed: int = param(1, "", "random seed of the filling", f"[0, {2**63 - 1}]")
     threads: int = param(1, "threads", "Numba threads", "[1, 1024]", bit_neutral=THREADS_BIT_NEUTRAL)
-    checkpoint_every_rev: float | None = param(None, "rev", "checkpoint interval", "(0, 1e6]", kind="float",
+    checkpoint_every_rev: float | None = param(None, "rev", "checkpoint interval (a whole number of sampling "
+                                               "intervals, the nearest)", "(0, 1e6]", kind="float",
                                                bit_neutral=True, null_means="checkpoints only on SIGTERM/SIGINT")
 
     # ---- construction -------------------------------------------------------------------

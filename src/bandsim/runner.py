@@ -256,7 +256,7 @@ class Recorder:
         if cfg.snapshot_revolutions is not None:
             pos = self.snapshots["position"]
             snaps = dict(time=np.array(self.snapshots["time"]), rotation=np.array(self.snapshots["rotation"]),
-                         position=np.array(pos) if pos else np.zeros((0, system.n, 3), np.float32),
+                         position=np.array(pos) if pos else np.zeros((0, len(system.radius), 3), np.float32),
                          species=system.by_id(system.species), radius=system.by_id(system.radius))
         return make_dataset(samples, 0.5 * (self.edges[1:] + self.edges[:-1]),
                             0.5 * (self.gap_edges[1:] + self.gap_edges[:-1]), cfg.resolved(), extra_attrs,
@@ -391,7 +391,7 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
         rot_wall = ckpts.rotation_wall()
         return dict(n_small=cfg.n_small, n_large=cfg.n_large, dt=cfg.dt, collision_time=cfg.collision_time,
                     steps=system.steps, wall_time_s=_time.perf_counter() - wall0, rotation_wall_time_s=rot_wall,
-                    particle_steps_per_s=system.n * system.steps / rot_wall if rot_wall > 0 else 0.0,
+                    particle_steps_per_s=len(system.radius) * system.steps / rot_wall if rot_wall > 0 else 0.0,
                     worst_overlap=system.worst_overlap, impact_speed=cfg.impact_speed, resumed=int(ck is not None))
 
     try:
