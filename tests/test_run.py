@@ -29,7 +29,7 @@ def small_run(tmp_path_factory):
 
 def test_run_file_follows_schema(small_run):
     ds = small_run
-    assert set(ds.dims) == {"time", "z", "cap", "gap"}  # schema 2: the cap gaps too
+    assert set(ds.dims) == {"time", "z", "cap", "gap", "nv"}  # schema 2: cap gaps, z bounds
     assert ds.cs.dims == ("time", "z") and ds.cl.dims == ("time", "z")
     assert ds.cs.dtype == np.int32
     for name, unit in [("time", "s"), ("rotation", "1"), ("z", "m"), ("cs", "1"), ("cl", "1"),
