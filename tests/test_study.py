@@ -54,9 +54,12 @@ def test_schema_run_keys_are_the_engine_keys():
     assert set(schema["properties"]["resources"]["properties"]) == set(study.RESOURCE_DEFAULTS)
     for key, value in study.RESOURCE_DEFAULTS.items():
         assert schema["properties"]["resources"]["properties"][key]["default"] == value
-    # the schema ships in the package (a non-editable install can validate a study)
-    assert study.default_schema_path().is_file() and "site-packages" in str(study.default_schema_path()) or \
-        "src/bandsim/schemas" in str(study.default_schema_path())
+    # the schema ships in the package (a non-editable install can validate a study; pyproject's
+    # package-data names bandsim/schemas/*.yaml)
+    import bandsim
+
+    path = study.default_schema_path()
+    assert path.is_file() and path.parent == Path(bandsim.__file__).parent / "schemas"
 
 
 @pytest.mark.parametrize("changes, text", [
