@@ -53,6 +53,8 @@ def soak(grains: int = 1000, steps: int = 1_000_000, rest_steps: int = 100_000, 
         # creeping grains slip now and then (potential energy turned into motion); what must not
         # happen is energy growing back: the late maximum stays far below the starting value
         ke_rest_second_half_max_over_start=float(late.max() / ke_rest[0]),
+        # what chatter would raise: the typical (median) late energy, not one slip
+        ke_rest_second_half_median_over_start=float(np.median(late) / ke_rest[0]),
         ke_rest_per_grain_over_mSgRS=float(ke_rest[-1] / system.n / (cfg.mass_small * 9.81 * cfg.r_small)),
     )
 

@@ -34,7 +34,7 @@ def test_grain_leaving_the_drum_stops_the_run():
 
 def test_overlap_beyond_bound_stops_the_run():
     # 3 m/s onto the cylinder wall overlaps by ~45 % of R_S, beyond max_overlap = 0.3
-    s = _one_grain([0.0, -0.05 + 0.0025, 0.02], [0.0, -3.0, 0.0], gravity=(0.0, 0.0, 0.0))
+    s = _one_grain([0.0, -0.05 + 0.0025, 0.02], [0.0, -3.0, 0.0], gravity=(0.0, 0.0, 0.0), max_overlap=0.3)
     with pytest.raises(SimulationError, match=r"grain 0 .*overlap beyond max_overlap = 0.3"):
         s.run(200)
     assert 0.3 < s.block_max_overlap.max() < 0.4

@@ -20,7 +20,7 @@ from .kernels import neighbours as _nb
 from .kernels import step as _step
 from .kernels.contact import FRICTION_EXPLICIT, FRICTION_IMPLICIT
 from .kernels.integrate import AT_BUILD, KIN_COLUMNS, MOBILITY, SPIN, VEL, VSTAR, WSTAR
-from .params import SPECIES_LARGE, SPECIES_SMALL, RunConfig
+from .params import MU_CAPS, MU_CYLINDER, SPECIES_LARGE, SPECIES_SMALL, ConfigError, RunConfig
 
 FRICTION_LAWS = {"implicit": FRICTION_IMPLICIT, "explicit": FRICTION_EXPLICIT}
 
@@ -54,9 +54,8 @@ def contact_tables(cfg: RunConfig) -> tuple[np.ndarray, np.ndarray]:
             p = table["".join(sorted(name[si] + name[sj], key="SL".index))]
             pair_const[2 * si + sj] = (p["k"], p["gamma"], mu[si, sj], 1.0 / min(radius[si], radius[sj]))
         wall = table[name[si] + "W"]
-        cap_column = 3 if mu.shape[1] > 3 else 2  # caps have their own friction once params has it
-        pair_const[_step.CYLINDER_ROW + si] = (wall["k"], wall["gamma"], mu[si, 2], 1.0 / radius[si])
-        pair_const[_step.CAP_ROW + si] = (wall["k"], wall["gamma"], mu[si, cap_column], 1.0 / radius[si])
+        pair_const[_step.CYLINDER_ROW + si] = (wall["k"], wall["gamma"], mu[si, MU_CYLINDER], 1.0 / radius[si])
+        pair_const[_step.CAP_ROW + si] = (wall["k"], wall["gamma"], mu[si, MU_CAPS], 1.0 / radius[si])
     grain_const = np.zeros((2, 3))
     for s, r in radius.items():
         m = cfg.density * 4.0 / 3.0 * math.pi * r**3
@@ -90,8 +89,8 @@ class System:
         self.gamma_t = float(cfg.gamma_t)
         self.dt = float(cfg.dt)
         self.density = float(cfg.density)
-        self.friction_law = FRICTION_LAWS[getattr(cfg, "friction_solver", "implicit")]
-        self.caps_rotate = bool(getattr(cfg, "caps_rotate", True))
+        self.friction_law = FRICTION_LAWS[cfg.friction_solver]
+        self.caps_rotate = bool(cfg.caps_rotate)
         self.pair_const, self.grain_const = contact_tables(cfg)
         species = np.asarray(species, dtype=np.int8)
         expected = np.where(species == SPECIES_LARGE, cfg.R_L, cfg.r_small)
@@ -168,7 +167,8 @@ class System:
         self.ncell = inner + np.array([2 * _nb.REACH_X, 2 * _nb.REACH, _nb.REACH])
         n_cells = int(self.ncell.prod())
         if n_cells > 50_000_000:
-            raise ValueError("drum too large for the cell grid (more than 5e7 cells)")
+            raise ConfigError(f"drum_radius = {self.drum_radius!r} and drum_length = {self.drum_length!r} "
+                              f"need {n_cells:.3g} cells of the neighbour grid; allowed: at most 5e7")
         self.cell_start = np.zeros(n_cells + 1, dtype=np.int64)
         self.cursor = np.zeros(n_cells + 1, dtype=np.int64)
 
