@@ -13,7 +13,8 @@ Method (docs/crosscheck.md):
 - Per seed one bed, settled by bandsim (runner.prepare), from which every variant starts:
   bandsim (implicit friction), bandsim_explicit (`friction_solver: explicit`, skipped with a
   message while the config does not know the key), lammps (in.drum.template), lammps_resolved
-  (LAMMPS at the resolved dt) and others listed by --variants / --resolved-variants.
+  (LAMMPS at the resolved dt), bandsim_resolved (bandsim at it) and others listed by --variants /
+  --resolved-variants (bandsim_sweeps3: `friction_sweeps: 3`; lammps_unclipped: no limit_damping).
 - Every variant writes one run file in bandsim's schema (docs/schema.md): cs, cl per slice,
   kinetic_energy, radial_segregation and surface_angle, all from bandsim.observe's functions
   (and System.kinetic_energy) on the positions and velocities, for LAMMPS from a dump every
@@ -28,8 +29,8 @@ Method (docs/crosscheck.md):
   crosscheck.json (all of it, with the options and versions), and the table printed.
 
 Runs that exist are not rerun (--force reruns them); --analyze-only reads what exists.
-A tiny try: --grains 300 --revolutions 0.2 --resolved-grains 150 --resolved-revolutions 0.02
---seeds 1 2.
+A tiny try (a couple of minutes): --grains 300 --revolutions 0.2 --resolved-grains 200
+--resolved-revolutions 0.05 --sample-every 0.05 --seeds 1 2 --out results/crosscheck_tiny
 """
 
 from __future__ import annotations
@@ -245,7 +246,7 @@ def settle_child_main(spec_path: str) -> int:
     return 0
 
 
-def _child(kind: str, spec: dict, workdir: Path, name: str) -> None:
+def _child(kind: str, spec: dict, workdir: Path, name: str) -> str:
     workdir.mkdir(parents=True, exist_ok=True)
     spec_path = workdir / f"{name}.spec.json"
     spec_path.write_text(json.dumps(spec))
@@ -255,6 +256,7 @@ def _child(kind: str, spec: dict, workdir: Path, name: str) -> None:
     (workdir / f"{name}.stderr").write_text(res.stderr)
     if res.returncode != 0:
         raise RuntimeError(f"{name}: {' '.join(cmd)} failed (exit {res.returncode}):\n{res.stderr[-2000:]}")
+    return res.stdout
 
 
 # ---- LAMMPS ----------------------------------------------------------------------------------
@@ -366,10 +368,13 @@ def make_run(args, sc: Scene, variant: str, seed: int) -> dict:
     work = args.out / sc.name / "work"
     name = f"{variant}_s{seed}"
     t0 = time.perf_counter()
+    status = "ran"
     try:
         if engine == "bandsim":
-            _child("bandsim", dict(bed=str(bpath), config=cfg.to_dict(), attrs=attrs, out=str(path)),
-                   work, name)
+            res = json.loads(_child("bandsim", dict(bed=str(bpath), config=cfg.to_dict(), attrs=attrs,
+                                                    out=str(path)), work, name).strip().splitlines()[-1])
+            if not res["complete"]:
+                status = f"stopped ({res['stop_reason']}); the samples before the stop are kept"
         else:
             bed, _, _ = lmpdrum.load_bed(bpath)
             info = lmpdrum.ensure_lammps(log=lambda m: print(m, flush=True))
@@ -379,7 +384,7 @@ def make_run(args, sc: Scene, variant: str, seed: int) -> dict:
     except Exception as exc:  # one failed run must not lose the others
         return dict(scene=sc.name, variant=variant, seed=seed, status="failed", error=str(exc),
                     wall_s=time.perf_counter() - t0)
-    return dict(scene=sc.name, variant=variant, seed=seed, status="ran", path=str(path),
+    return dict(scene=sc.name, variant=variant, seed=seed, status=status, path=str(path),
                 wall_s=time.perf_counter() - t0)
 
 
@@ -586,7 +591,9 @@ def parse(argv):
     p.add_argument("--resolved-grains", type=int, default=300, help="resolved scene (default 300)")
     p.add_argument("--resolved-revolutions", type=float, default=1.0, help="resolved scene (default 1)")
     p.add_argument("--resolved-variants", nargs="+", choices=sorted(VARIANTS),
-                   default=["bandsim", "bandsim_explicit", "lammps", "lammps_resolved"])
+                   default=["bandsim", "bandsim_explicit", "lammps", "lammps_resolved",
+                            "bandsim_resolved"],
+                   help="resolved scene (default: these five)")
     p.add_argument("--resolved-dt-factor", type=float, default=0.5,
                    help="resolved dt = factor * m_t/gamma_t of the S-S contact (default 0.5: 4.1e-7 s)")
     p.add_argument("--drum-radius", type=float, default=0.048, help="m (default 0.048)")
@@ -686,7 +693,8 @@ def main(argv=None) -> int:
 
     report = dict(bandsim_version=__version__, arguments={k: str(v) if isinstance(v, Path) else v
                                                           for k, v in vars(args).items()},
-                  run_status=results, skipped_variants=skipped, start_checks=start_checks, wall_s=time.perf_counter() - t_start,
+                  run_status=results, skipped_variants=skipped, start_checks=start_checks,
+                  wall_s=time.perf_counter() - t_start,
                   **{k: df.to_dict(orient="records") for k, df in frames.items()})
     lmpdrum.atomic_json(args.out / "crosscheck.json", report)
     print(f"\nwritten under {args.out}: run files, summary.csv, comparisons.csv, "

@@ -4,7 +4,8 @@ Shared by peer_benchmark.py (issue 9), contact_check.py and crosscheck.py (issue
 used only through its public API: RunConfig (pair_table, dt, geometry), runner.prepare (a settled
 bed), System (pos, vel, omega, radius, species, by_id, kinetic_energy), observe and store.
 
-The deck is in.drum.template beside this file; render_deck() fills its @KEY@ fields (the names in capitals). LAMMPS is
+The deck is in.drum.template beside this file; render_deck() fills its @KEY@ fields (the names
+in capitals); `python benchmarks/lammps/lmpdrum.py --grains 13000` prints it filled. LAMMPS is
 Debian's package (`apt-get install lammps openmpi-bin`, version 29 Sep 2021), run with MPI ranks
 (it has no OPENMP package): `mpirun --allow-run-as-root -np N lmp -in FILE`.
 """
@@ -19,6 +20,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -138,10 +140,11 @@ def dump_output(steps: int, every: int, dump_file: str, thermo_every: int | None
 
 # ---- the bed -------------------------------------------------------------------------------
 def bed_from_system(system) -> dict[str, np.ndarray]:
-    """The state of a bandsim System in grain-id order (the original fill order)."""
+    """The state of a bandsim System in grain-id order (the original fill order), and
+    ``memory_order``: the grain ids in the System's memory order (sorted by cell)."""
     return dict(pos=system.by_id(system.pos), vel=system.by_id(system.vel),
                 omega=system.by_id(system.omega), radius=system.by_id(system.radius),
-                species=system.by_id(system.species))
+                species=system.by_id(system.species), memory_order=np.array(system.grain_id))
 
 
 def settle_bed(cfg) -> dict[str, np.ndarray]:
@@ -165,7 +168,8 @@ def save_bed(path: Path, bed: dict, cfg, **meta) -> Path:
 def load_bed(path: Path) -> tuple[dict, dict, dict]:
     """(bed arrays, config dict, meta dict) of a file written by save_bed."""
     with np.load(path) as z:
-        bed = {k: z[k] for k in ("pos", "vel", "omega", "radius", "species")}
+        bed = {k: z[k] for k in ("pos", "vel", "omega", "radius", "species", "memory_order")
+               if k in z.files}
         return bed, json.loads(str(z["config_json"])), json.loads(str(z["meta_json"]))
 
 
@@ -177,7 +181,10 @@ def box_bounds(cfg) -> list[tuple[float, float]]:
 
 def write_data(path: Path, bed: dict, cfg, title: str = "bandsim bed") -> Path:
     """The bed as a LAMMPS data file (atom_style sphere: id type diameter density x y z, and
-    Velocities: id vx vy vz wx wy wz). Atom id = bandsim grain id + 1, type = species + 1."""
+    Velocities: id vx vy vz wx wy wz). Atom id = bandsim grain id + 1, type = species + 1.
+    Lines follow bed["memory_order"] when the bed has it (bandsim's cell order), so that LAMMPS,
+    which keeps atoms in file order until its first spatial sort (step 1000), starts as
+    cache-friendly as bandsim does."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     n = len(bed["radius"])
@@ -188,12 +195,15 @@ def write_data(path: Path, bed: dict, cfg, title: str = "bandsim bed") -> Path:
         lines.append(f"{_num(lo)} {_num(hi)} {ax}lo {ax}hi")
     lines += ["", "Atoms # sphere", ""]
     pos, rad = np.asarray(bed["pos"], float), np.asarray(bed["radius"], float)
-    for k in range(n):
+    order = np.asarray(bed.get("memory_order", np.arange(n)), dtype=np.int64)
+    if not np.array_equal(np.sort(order), np.arange(n)):
+        raise ValueError("bed['memory_order'] is not a permutation of the grain ids")
+    for k in order:
         lines.append(f"{ids[k]} {types[k]} {_num(2.0 * rad[k])} {_num(cfg.density)} "
                      f"{_num(pos[k, 0])} {_num(pos[k, 1])} {_num(pos[k, 2])}")
     lines += ["", "Velocities", ""]
     vel, om = np.asarray(bed["vel"], float), np.asarray(bed["omega"], float)
-    for k in range(n):
+    for k in order:
         lines.append(f"{ids[k]} " + " ".join(_num(v) for v in (*vel[k], *om[k])))
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text("\n".join(lines) + "\n")
@@ -298,6 +308,23 @@ def read_dump(path: Path, n_atoms: int):
             block = "".join(fh.readline() for _ in range(n))
             data = np.array(block.split(), dtype=np.float64).reshape(n, ncol)
             yield step, data
+
+
+def busy_cores(window: float = 1.0) -> float:
+    """Cores kept busy by other processes (while this one waits): from /proc/stat over
+    ``window`` seconds; NaN where /proc/stat is missing. A clean timing wants ~0."""
+    def read():
+        with open("/proc/stat") as fh:
+            v = [float(x) for x in fh.readline().split()[1:]]
+        return sum(v), v[3] + (v[4] if len(v) > 4 else 0.0)  # total, idle + iowait
+
+    try:
+        t0, i0 = read()
+        time.sleep(window)
+        t1, i1 = read()
+    except OSError:
+        return float("nan")
+    return (1.0 - (i1 - i0) / (t1 - t0)) * (os.cpu_count() or 1) if t1 > t0 else float("nan")
 
 
 def atomic_json(path: Path, obj) -> Path:

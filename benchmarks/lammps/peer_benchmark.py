@@ -19,7 +19,8 @@
    Each point is timed `repeats` times (default 3), alternating the codes; the table shows the
    medians and the range (the scatter between runs on this machine is about 15 %).
 5. Prints particle-steps per second of both codes and their ratio; writes every number (and the
-   load average before each timing: the machine may be shared) to the JSON file.
+   cores that other processes kept busy in the second before each timing, from /proc/stat:
+   the machine may be shared; points above a quarter of a core are marked *) to the JSON file.
 
 The LAMMPS deck is in.drum.template with limit_damping (the normal force clipped at zero, as in
 bandsim; --no-limit-damping for LAMMPS's default) and bandsim's neighbour skin (0.4 R_S).
@@ -71,14 +72,12 @@ def bandsim_point_main(args) -> int:
     system = System.from_config(cfg, bed["pos"], bed["radius"], bed["species"],
                                 vel=bed["vel"], omega=bed["omega"])
     system.omega_drum = cfg.omega_drum
-    load = os.getloadavg()[0]
     system.run(args.warmup)
     t0 = time.perf_counter()
     system.run(args.steps)
     wall = time.perf_counter() - t0
     print(json.dumps(dict(particle_steps_per_s=system.n * args.steps / wall, wall_s=wall,
-                          steps=args.steps, n_grains=system.n, dt=cfg.dt, threads=cfg.threads,
-                          load_before=load)))
+                          steps=args.steps, n_grains=system.n, dt=cfg.dt, threads=cfg.threads)))
     return 0
 
 
@@ -109,12 +108,21 @@ def lammps_point(cfg, data_file: Path, workdir: Path, cores: int, dt_fraction: f
     dt = cfg.collision_time / dt_fraction
     deck = lmpdrum.render_deck(cfg, data_file.name, lmpdrum.benchmark_output(warmup, steps),
                                nproc=cores, dt=dt, limit_damping=limit_damping)
-    load = os.getloadavg()[0]
     log = lmpdrum.run_lammps(deck, workdir, f"bench_ndt{dt_fraction:g}_np{cores}{tag}", nproc=cores)
     timed = lmpdrum.loop_times(log)[-1]
     if timed["steps"] != steps or timed["atoms"] != cfg.n_small + cfg.n_large:
         raise lmpdrum.LammpsError(f"unexpected timed run: {timed}")
-    return dict(timed, dt=dt, load_before=load, breakdown_percent=lmpdrum.time_breakdown(log))
+    return dict(timed, dt=dt, breakdown_percent=lmpdrum.time_breakdown(log))
+
+
+def wait_idle(limit_s: float) -> float:
+    """Wait (up to limit_s seconds) until other processes keep less than a quarter of a core
+    busy; returns the busy cores of the last second measured."""
+    t0 = time.perf_counter()
+    busy = lmpdrum.busy_cores()
+    while busy > 0.25 and time.perf_counter() - t0 < limit_s:
+        busy = lmpdrum.busy_cores()
+    return busy
 
 
 def main(argv=None) -> int:
@@ -132,6 +140,9 @@ def main(argv=None) -> int:
     p.add_argument("--json", default="results/lammps/peer_benchmark.json")
     p.add_argument("--repeats", type=int, default=3,
                    help="timings of each code per point, alternating; the table shows medians (default 3)")
+    p.add_argument("--wait-idle", type=float, default=0.0,
+                   help="before each timing, wait up to this many seconds for other processes to "
+                        "leave the cores idle (default 0: no wait)")
     p.add_argument("--no-limit-damping", dest="limit_damping", action="store_false",
                    help="LAMMPS without limit_damping (its default law: the dashpot may pull)")
     p.add_argument("--skip-contact-check", action="store_true")
@@ -198,7 +209,8 @@ def main(argv=None) -> int:
                      + ([] if args.mu is None else ["--mu", str(args.mu)]), settle_threads)
     report["settle_wall_s"] = settled["settle_wall_s"]
     bed, _, _ = lmpdrum.load_bed(bed_path)
-    data_file = lmpdrum.write_data(workdir / "bed.data", bed, cfg, title=f"bandsim bed, {len(bed['radius'])} grains")
+    data_file = lmpdrum.write_data(workdir / "bed.data", bed, cfg,
+                                   title=f"bandsim bed, {len(bed['radius'])} grains")
     print(f"settled in {settled['settle_wall_s']:.0f} s; bed written to {data_file}")
     if not args.skip_contact_check:
         start = start_check_child(bed_path, workdir / "start_check")
@@ -216,11 +228,15 @@ def main(argv=None) -> int:
         for cores in args.cores:
             bs, ls = [], []
             for rep in range(args.repeats):
+                busy = wait_idle(args.wait_idle)
                 bs.append(_child(["--_bandsim-point", "--_bed", str(bed_path), "--_threads", str(cores),
                                   "--_dt-fraction", str(ndt), "--steps", str(args.steps),
                                   "--warmup", str(args.warmup)], cores))
+                bs[-1]["busy_cores_before"] = busy
+                busy = wait_idle(args.wait_idle)
                 ls.append(lammps_point(cfg, data_file, workdir, cores, ndt, args.warmup, args.steps,
                                        args.limit_damping, tag=f"_r{rep}"))
+                ls[-1]["busy_cores_before"] = busy
             b_ps = statistics.median(b["particle_steps_per_s"] for b in bs)
             l_ps = statistics.median(lm["particle_steps_per_s"] for lm in ls)
             ratio = b_ps / l_ps
@@ -232,14 +248,14 @@ def main(argv=None) -> int:
                       f"{max(b['particle_steps_per_s'] for b in bs):.3g}, LAMMPS "
                       f"{min(lm['particle_steps_per_s'] for lm in ls):.3g}-"
                       f"{max(lm['particle_steps_per_s'] for lm in ls):.3g})") if args.repeats > 1 else ""
-            busy = max(x["load_before"] for x in bs + ls) > 0.5
+            busy = max(x["busy_cores_before"] for x in bs + ls) > 0.25
             if busy:
                 report["rows"][-1]["busy"] = True
             print(f"{ndt:>5g} {bs[0]['dt']:>9.3g} {cores:>5} {bs[0]['n_grains']:>7} {args.steps:>6} "
                   f"{b_ps:>20.3g} {l_ps:>19.3g} {ratio:>15.2f}{spread}{' *' if busy else ''}", flush=True)
     if any(r.get("busy") for r in report["rows"]):
-        print("* the 1-minute load average was above 0.5 before a timing of this point: "
-              "the machine was not idle, and the numbers are not a clean measurement")
+        print("* other processes kept more than a quarter of a core busy in the second before a "
+              "timing of this point: the machine was not idle, the numbers are not clean")
     lmpdrum.atomic_json(args.json, report)
     print(f"\nwritten: {args.json} (LAMMPS logs and decks in {workdir})")
     return 0 if check_ok else 1

@@ -69,6 +69,13 @@ def test_data_file_round_trip(tmp_path):
     assert np.array_equal(atoms[:, 2], 2 * bed["radius"]) and np.all(atoms[:, 3] == cfg.density)
     assert np.array_equal(atoms[:, 4:7], bed["pos"])  # exact: the shortest round-trip text
     assert np.array_equal(vels[:, 1:4], bed["vel"]) and np.array_equal(vels[:, 4:7], bed["omega"])
+    # in bandsim's memory order: rows permuted, each id still with its own grain
+    order = rng.permutation(20)
+    lines = lmpdrum.write_data(tmp_path / "b2.data", dict(bed, memory_order=order), cfg).read_text().splitlines()
+    atoms = np.array([ln.split() for ln in lines[a:a + 20]], dtype=float)
+    assert np.array_equal(atoms[:, 0], order + 1) and np.array_equal(atoms[:, 4:7], bed["pos"][order])
+    with pytest.raises(ValueError, match="permutation"):
+        lmpdrum.write_data(tmp_path / "b3.data", dict(bed, memory_order=np.zeros(20, int)), cfg)
 
 
 def test_loop_time_and_breakdown_parse():
