@@ -522,6 +522,7 @@ def analyze(args, scenes: list[Scene]) -> dict:
                                       [m["cap_profile"][i] for m in metrics[b]])
                 comparisons.append(dict(scene=sc.name, a=a, b=b, metric=f"cap_profile_slice{i}",
                                         diff=diff, ci95=half, consistent=_consistent(diff, half)))
+    warnings = no_effect_warnings(args, scenes)
     out = args.out
     frames = dict(summary=pd.DataFrame(summary), comparisons=pd.DataFrame(comparisons),
                   delta_seg_series=pd.DataFrame(series_rows), cap_profile=pd.DataFrame(cap_rows),
@@ -530,7 +531,35 @@ def analyze(args, scenes: list[Scene]) -> dict:
         tmp = out / f".{name}.csv.tmp"
         df.to_csv(tmp, index=False)
         os.replace(tmp, out / f"{name}.csv")
+    frames["warnings"] = warnings
     return frames
+
+
+def no_effect_warnings(args, scenes) -> list[str]:
+    """A bandsim variant whose every run equals plain bandsim's bit for bit did not take its
+    key (e.g. System.from_config not passing friction_solver on): say so."""
+    import xarray as xr
+
+    out = []
+    for sc in scenes:
+        for v in sc.variants:
+            engine, overrides, step = VARIANTS[v]
+            if engine != "bandsim" or v == "bandsim" or step != "base" or "bandsim" not in sc.variants:
+                continue
+            same, n = True, 0
+            for seed in args.seeds:
+                a, b = run_path(args.out, sc.name, v, seed), run_path(args.out, sc.name, "bandsim", seed)
+                if not (a.exists() and b.exists()):
+                    continue
+                with xr.open_dataset(a) as da, xr.open_dataset(b) as db:
+                    n += 1
+                    same &= bool(np.array_equal(da["kinetic_energy"].values, db["kinetic_energy"].values))
+            if n and same:
+                msg = (f"[{sc.name}] WARNING: {v} ({overrides}) equals bandsim bit for bit in all {n} "
+                       "seeds: the engine did not apply the setting")
+                print(msg)
+                out.append(msg)
+    return out
 
 
 def _consistent(diff, half):
@@ -651,18 +680,19 @@ def main(argv=None) -> int:
                       resolved=Scene("resolved", args.resolved_grains, args.resolved_revolutions,
                                      args.resolved_variants))
     scenes = [all_scenes[s] for s in args.scenes]
-    try:
-        for sc in scenes:
+    for sc in scenes:
+        try:
             cfg = scene_config(args, sc, args.seeds[0])
-            line = (f"[{sc.name}] drum {cfg.R_d * 100:.1f} cm x {cfg.drum_length * 100:.1f} cm, "
-                    f"{cfg.n_small} S + {cfg.n_large} L grains, {sc.revolutions:g} rev, "
-                    f"dt = t_c/{cfg.dt_fraction:g} = {cfg.dt:.3g} s")
-            if any(VARIANTS[v][2] == "resolved" for v in sc.variants):
-                line += f"; resolved dt = {resolved_dt(cfg, args.resolved_dt_factor):.3g} s"
-            print(line)
-    except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        except ConfigError as exc:
+            opt = "--grains" if sc.name == "main" else "--resolved-grains"
+            print(f"error: [{sc.name}] {opt} {sc.grains} with the drum options: {exc}", file=sys.stderr)
+            return 2
+        line = (f"[{sc.name}] drum {cfg.R_d * 100:.1f} cm x {cfg.drum_length * 100:.1f} cm, "
+                f"{cfg.n_small} S + {cfg.n_large} L grains, {sc.revolutions:g} rev, "
+                f"dt = t_c/{cfg.dt_fraction:g} = {cfg.dt:.3g} s")
+        if any(VARIANTS[v][2] == "resolved" for v in sc.variants):
+            line += f"; resolved dt = {resolved_dt(cfg, args.resolved_dt_factor):.3g} s"
+        print(line)
     args.out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     results, skipped, start_checks = [], [], {}
@@ -695,7 +725,8 @@ def main(argv=None) -> int:
                                                           for k, v in vars(args).items()},
                   run_status=results, skipped_variants=skipped, start_checks=start_checks,
                   wall_s=time.perf_counter() - t_start,
-                  **{k: df.to_dict(orient="records") for k, df in frames.items()})
+                  **{k: df.to_dict(orient="records") for k, df in frames.items() if k != "warnings"},
+                  warnings=frames["warnings"])
     lmpdrum.atomic_json(args.out / "crosscheck.json", report)
     print(f"\nwritten under {args.out}: run files, summary.csv, comparisons.csv, "
           f"delta_seg_series.csv, cap_profile.csv, per_run.csv, crosscheck.json")

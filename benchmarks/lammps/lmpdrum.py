@@ -191,7 +191,7 @@ def write_data(path: Path, bed: dict, cfg, title: str = "bandsim bed") -> Path:
     ids = np.arange(1, n + 1)
     types = np.asarray(bed["species"], dtype=np.int64) + 1
     lines = [f"LAMMPS data file: {title}", "", f"{n} atoms", "2 atom types", ""]
-    for (lo, hi), ax in zip(box_bounds(cfg), "xyz"):
+    for (lo, hi), ax in zip(box_bounds(cfg), "xyz", strict=True):
         lines.append(f"{_num(lo)} {_num(hi)} {ax}lo {ax}hi")
     lines += ["", "Atoms # sphere", ""]
     pos, rad = np.asarray(bed["pos"], float), np.asarray(bed["radius"], float)
@@ -278,7 +278,7 @@ def thermo_rows(log: str, first_column: str = "Step") -> list[dict]:
             continue
         if len(words) == len(header):
             try:
-                rows.append(dict(zip(header, map(float, words))))
+                rows.append(dict(zip(header, map(float, words), strict=True)))
             except ValueError:
                 header = None
     return rows

@@ -175,7 +175,7 @@ def main(argv=None) -> int:
     try:
         cfg = bench_cfg(args.grains, mu=args.mu)
     except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: --grains {args.grains}: {exc}", file=sys.stderr)
         return 2
     info = lmpdrum.ensure_lammps()
     print(f"LAMMPS {info['version']} ({info['lmp']}); bandsim {bandsim_version}; "
