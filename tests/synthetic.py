@@ -44,11 +44,14 @@ def s_cover(boundaries, edges, s_first: bool = True) -> np.ndarray:
     return cover / np.diff(edges)[None, :]
 
 
-def counts_from_cover(cover, n_small=N_SMALL, n_large=N_LARGE, core_fraction=0.0, noise="poisson", rng=None):
-    """(cs, cl) int32 counts per slice from S coverage (see module docstring)."""
+def counts_from_cover(cover, n_small=N_SMALL, n_large=N_LARGE, core_fraction=0.0, noise="poisson", rng=None,
+                      contrast=1.0):
+    """(cs, cl) int32 counts per slice from S coverage (see module docstring). ``contrast`` (per
+    sample or scalar, 0..1) blends the band pattern with a uniform mixture: 0 mixed, 1 the bands."""
     rng = np.random.default_rng(rng)
-    dens_s = cover + core_fraction * (1.0 - cover)
-    dens_l = 1.0 - cover
+    a = np.broadcast_to(np.asarray(contrast, dtype=float), (cover.shape[0],))[:, None]
+    dens_s = (1.0 - a) + a * (cover + core_fraction * (1.0 - cover))
+    dens_l = (1.0 - a) + a * (1.0 - cover)
     exp_s = n_small * dens_s / dens_s.sum(axis=1, keepdims=True)
     exp_l = n_large * dens_l / np.maximum(dens_l.sum(axis=1, keepdims=True), 1e-300)
     if noise == "poisson":
@@ -164,19 +167,67 @@ def oscillating_positions(period_rev=8.0, amplitude_m=0.012, n_rev=200.0, seed=0
     return make_dataset(cs, cl, rot, seed=seed, **kw)
 
 
-def oscillating_widths(period_rev=12.0, amplitude_m=0.008, n_rev=200.0, seed=0, **kw):
-    """L S L S L with both S-bands at fixed centres breathing (width oscillating), in antiphase."""
+def oscillating_widths(period_rev=12.0, amplitude_m=0.008, n_rev=200.0, seed=0, antiphase=True, **kw):
+    """L S L S L with both S-bands at fixed centres breathing (width oscillating by +-amplitude_m),
+    in antiphase (default) or in phase."""
     rot = rotations(n_rev)
     edges, _ = slice_grid()
     base = equal_boundaries(5, DRUM_LENGTH, rot.size)
     half = 0.5 * amplitude_m * np.sin(2 * np.pi * rot / period_rev)
+    sign = -1.0 if antiphase else 1.0
     bounds = base.copy()
     bounds[:, 1] -= half  # S-band [b1, b2] widens by 2*half about its centre
     bounds[:, 2] += half
-    bounds[:, 3] += half  # S-band [b3, b4] narrows (antiphase)
-    bounds[:, 4] -= half
+    bounds[:, 3] -= sign * half  # S-band [b3, b4] narrows (antiphase) or widens too (in phase)
+    bounds[:, 4] += sign * half
     cs, cl = counts_from_cover(s_cover(bounds, edges, False), rng=seed)
     return make_dataset(cs, cl, rot, seed=seed, **kw)
+
+
+def evolving_bands(bounds_t, s_first=True, contrast=1.0, n_rev=200.0, sample_every_rev=0.5, seed=0,
+                   core_fraction=0.0, **kw):
+    """Poisson counts of a band pattern evolving in time: ``bounds_t`` (n_time, n_bands + 1) m (or
+    one row for all samples) and ``contrast`` (n_time,) or scalar, on the default slices."""
+    rot = rotations(n_rev, sample_every_rev)
+    edges, _ = slice_grid()
+    bounds_t = np.atleast_2d(np.asarray(bounds_t, dtype=float))
+    if bounds_t.shape[0] == 1:
+        bounds_t = np.repeat(bounds_t, rot.size, axis=0)
+    contrast = contrast(rot) if callable(contrast) else contrast
+    cs, cl = counts_from_cover(s_cover(bounds_t, edges, s_first), contrast=contrast, core_fraction=core_fraction,
+                               rng=seed)
+    return make_dataset(cs, cl, rot, seed=seed, **kw)
+
+
+def growth_then_plateau(t_plateau=70.0, seed=0, **kw):
+    """Still L S L S L whose contrast rises linearly from 0 to 1 until t_plateau (rev), then stays
+    (the shape of the paper's Fig. 2: a rise, then a sharp plateau)."""
+    return evolving_bands(equal_boundaries(5), s_first=False, contrast=lambda r: np.minimum(1.0, r / t_plateau),
+                          seed=seed, **kw)
+
+
+def contrast_step(t_step=120.0, before=0.5, seed=0, **kw):
+    """Still L S L S L whose contrast jumps from ``before`` to 1 in one sample at t_step (rev)."""
+    return evolving_bands(equal_boundaries(5), s_first=False, contrast=lambda r: np.where(r < t_step, before, 1.0),
+                          seed=seed, **kw)
+
+
+def merging(t_start=100.0, duration_rev=25.0, n_rev=200.0, seed=0, oscillation=None, sample_every_rev=0.5, **kw):
+    """L S L S L in which the second S-band closes linearly between t_start and t_start +
+    duration_rev (rev): the two right-hand L-bands merge (runs B/C: 3 L + 2 S, then 2 L + 1 S).
+    ``oscillation`` = (period_rev, amplitude_m): the middle L-band also moves sideways at
+    constant width, until the merging starts."""
+    rot = rotations(n_rev, sample_every_rev)
+    b = np.tile(equal_boundaries(5)[0], (rot.size, 1))
+    centre, half = 0.5 * (b[0, 3] + b[0, 4]), 0.5 * (b[0, 4] - b[0, 3])
+    shrink = np.clip((rot - t_start) / duration_rev, 0.0, 1.0)
+    b[:, 3], b[:, 4] = centre - half * (1 - shrink), centre + half * (1 - shrink)
+    if oscillation is not None:
+        period, amp = oscillation
+        d = amp * np.sin(2 * np.pi * rot / period) * (rot < t_start)
+        b[:, 2] += d
+        b[:, 3] = np.maximum(b[:, 3] + d, b[:, 2])
+    return evolving_bands(b, s_first=False, n_rev=n_rev, sample_every_rev=sample_every_rev, seed=seed, **kw)
 
 
 def mixed(n_rev=100.0, seed=0, n_small=N_SMALL, n_slices=N_SLICES, **kw):
@@ -186,3 +237,159 @@ def mixed(n_rev=100.0, seed=0, n_small=N_SMALL, n_slices=N_SLICES, **kw):
     cs = rng.multinomial(n_small, np.full(n_slices, 1.0 / n_slices), size=rot.size)
     cl = rng.multinomial(N_LARGE, np.full(n_slices, 1.0 / n_slices), size=rot.size)
     return make_dataset(cs, cl, rot, n_small=n_small, seed=seed, **kw)
+
+
+# ---- schema version 2: bead positions, surface-gap histograms, radial profiles, snapshots ------
+#
+# ``particle_run`` places every bead explicitly at every sample (independent draws per sample):
+# axial positions from the band pattern (S beads with density 1 in S-bands and core_fraction in
+# L-bands; L beads in L-bands only), each centre inside [R, l - R] (the excluded volume at the
+# caps); cross-section positions uniform in a disc of radius BED_RADIUS, except the small beads
+# inside L-bands, which sit in a disc of core_radius_ratio * BED_RADIUS (a radial core: with
+# uniform discs the mean distance from the centre is 2/3 of the radius, so the core index
+# 1 - <r>_S / <r>_L in the L-bands is 1 - core_radius_ratio). Optional thin layers on the caps:
+# "S" puts small beads in contact with the cap (surface gap below R_S / 8) and pushes the large
+# beads out of contact; "L" the other way round. Everything the analysis reads is then computed
+# from the positions as docs/schema.md (version 2) defines it.
+
+R_S = 2.4e-3  # m
+R_L = 4.8e-3  # m
+BED_RADIUS = 0.03  # m, radius of the synthetic bed's cross-section
+
+
+def _sample_in_bands(rng, n, bounds, in_band, lo, hi, grid_step=1e-4):
+    """n axial positions (m) uniform over the union of bands flagged ``in_band`` within [lo, hi]
+    plus, where ``in_band`` is a density per band (float), proportionally to it."""
+    grid = np.arange(lo, hi, grid_step) + 0.5 * grid_step
+    band = np.clip(np.searchsorted(bounds, grid, side="right") - 1, 0, len(in_band) - 1)
+    w = np.asarray(in_band, dtype=float)[band]
+    if w.sum() <= 0:
+        w = np.ones_like(grid)
+    cdf = np.cumsum(w) / w.sum()
+    idx = np.searchsorted(cdf, rng.uniform(0, 1, size=n))
+    return grid[np.clip(idx, 0, grid.size - 1)] + rng.uniform(-0.5, 0.5, size=n) * grid_step
+
+
+def _disc(rng, n, radius):
+    r = radius * np.sqrt(rng.uniform(0, 1, size=n))
+    phi = rng.uniform(0, 2 * np.pi, size=n)
+    return r * np.cos(phi), r * np.sin(phi)
+
+
+def place_beads(rng, bounds, s_first=True, n_small=2000, n_large=250, drum_length=0.2, core_fraction=0.0,
+                core_radius_ratio=1.0, cap_layer=(None, None), mixed=False):
+    """(x, y, z, species) of one configuration (m; species 0 small, 1 large); module notes above.
+    ``mixed``: both species uniform along the drum (the band pattern only sets the core)."""
+    n_b = len(bounds) - 1
+    is_s = np.array([(b % 2 == 0) == s_first for b in range(n_b)])
+    dens_s = np.ones(n_b) if mixed else np.where(is_s, 1.0, core_fraction)
+    dens_l = np.ones(n_b) if mixed else np.where(is_s, 0.0, 1.0)
+    zs = _sample_in_bands(rng, n_small, bounds, dens_s, R_S, drum_length - R_S)
+    zl = _sample_in_bands(rng, n_large, bounds, dens_l, R_L, drum_length - R_L)
+    band_s = np.clip(np.searchsorted(bounds, zs, side="right") - 1, 0, n_b - 1)
+    xs, ys = _disc(rng, n_small, BED_RADIUS)
+    core = ~is_s[band_s]
+    xs[core], ys[core] = _disc(rng, int(core.sum()), core_radius_ratio * BED_RADIUS)
+    xl, yl = _disc(rng, n_large, BED_RADIUS)
+    for cap, kind in enumerate(cap_layer):
+        if kind is None:
+            continue
+        layer, other = (zs, zl) if kind == "S" else (zl, zs)
+        r_layer, r_other = (R_S, R_L) if kind == "S" else (R_L, R_S)
+        gap_layer = layer - r_layer if cap == 0 else drum_length - layer - r_layer
+        gap_other = other - r_other if cap == 0 else drum_length - other - r_other
+        # beads of the layer species within 3 R_S of the cap come into contact ...
+        near = gap_layer < 3 * R_S
+        new_gap = rng.uniform(0, R_S / 8, size=int(near.sum()))
+        layer[near] = r_layer + new_gap if cap == 0 else drum_length - r_layer - new_gap
+        # ... and the other species leaves the contact layer (pushed to a gap of R_S to 2 R_S)
+        out = gap_other < R_S
+        new_gap = rng.uniform(R_S, 2 * R_S, size=int(out.sum()))
+        other[out] = r_other + new_gap if cap == 0 else drum_length - r_other - new_gap
+    x = np.concatenate([xs, xl])
+    y = np.concatenate([ys, yl])
+    z = np.concatenate([zs, zl])
+    species = np.concatenate([np.zeros(n_small, np.int8), np.ones(n_large, np.int8)])
+    return x, y, z, species
+
+
+def observe(x, y, z, species, edges, drum_length):
+    """Everything schema v2 derives from one configuration: cs, cl (slice counts), r_mean_s,
+    r_mean_l (m, NaN where absent), cap_cs, cap_cl (cap, gap) counts by surface gap."""
+    n_z = edges.size - 1
+    sl = np.clip(np.searchsorted(edges, z, side="right") - 1, 0, n_z - 1)
+    small = species == 0
+    cs = np.bincount(sl[small], minlength=n_z)
+    cl = np.bincount(sl[~small], minlength=n_z)
+    r_s, r_l = np.full(n_z, np.nan), np.full(n_z, np.nan)
+    for i in range(n_z):
+        here = sl == i
+        if not here.any():
+            continue
+        cx, cy = x[here].mean(), y[here].mean()
+        r = np.hypot(x - cx, y - cy)
+        if (here & small).any():
+            r_s[i] = r[here & small].mean()
+        if (here & ~small).any():
+            r_l[i] = r[here & ~small].mean()
+    radius = np.where(small, R_S, R_L)
+    gap_edges = np.arange(17) * (R_S / 4)  # 16 bins from 0 to 2 R_L
+    caps_s, caps_l = np.zeros((2, 16), np.int32), np.zeros((2, 16), np.int32)
+    for cap, g in enumerate((z - radius, drum_length - z - radius)):
+        g = np.maximum(g, 0.0)  # pressed into the cap: first bin
+        keep = g < gap_edges[-1]
+        caps_s[cap] = np.histogram(g[keep & small], bins=gap_edges)[0]
+        caps_l[cap] = np.histogram(g[keep & ~small], bins=gap_edges)[0]
+    return cs, cl, r_s, r_l, caps_s, caps_l
+
+
+def particle_run(bounds_t, s_first=True, n_small=2000, n_large=250, drum_length=0.2, n_slices=40, rotation=None,
+                 core_fraction=0.0, core_radius_ratio=1.0, cap_layer=(None, None), seed=0, mixed=False, **kw):
+    """A schema-v2 Dataset from explicit bead positions at every sample (module notes above).
+
+    ``bounds_t``: (n_time, n_bands + 1) band boundaries (m) per sample, or one row for all;
+    ``core_radius_ratio``: scalar or one value per sample.
+    """
+    rng = np.random.default_rng(seed)
+    bounds_t = np.atleast_2d(np.asarray(bounds_t, dtype=float))
+    rotation = rotations(50.0, 0.5) if rotation is None else np.asarray(rotation, dtype=float)
+    if bounds_t.shape[0] == 1:
+        bounds_t = np.repeat(bounds_t, rotation.size, axis=0)
+    ratio = np.broadcast_to(np.asarray(core_radius_ratio, dtype=float), (rotation.size,))
+    edges, _ = slice_grid(drum_length, n_slices)
+    fields = [observe(*place_beads(rng, b, s_first, n_small, n_large, drum_length, core_fraction, q, cap_layer,
+                                   mixed), edges, drum_length) for b, q in zip(bounds_t, ratio)]
+    cs, cl, r_s, r_l, cap_s, cap_l = (np.stack(f) for f in zip(*fields))
+    ds = make_dataset(cs, cl, rotation, drum_length=drum_length, n_small=n_small, n_large=n_large, **kw)
+    return to_v2(ds, r_s, r_l, cap_s, cap_l)
+
+
+def to_v2(ds, r_mean_s=None, r_mean_l=None, cap_cs=None, cap_cl=None):
+    """Add the schema-v2 variables, coordinates and attributes to a make_dataset Dataset."""
+    ds = ds.copy()
+    n_t, n_z = ds["cs"].shape
+    ds.attrs.update(schema_version=2, complete=1, stop_reason="", engine_digest="0" * 16, r_small=R_S,
+                    r_large=R_L, Conventions="CF-1.10")
+    if r_mean_s is not None:
+        ds["r_mean_s"] = (("time", "z"), np.asarray(r_mean_s, float), {"units": "m"})
+        ds["r_mean_l"] = (("time", "z"), np.asarray(r_mean_l, float), {"units": "m"})
+    if cap_cs is not None:
+        ds = ds.assign_coords(cap=("cap", np.array([0, 1], np.int32)),
+                              gap=("gap", (np.arange(16) + 0.5) * R_S / 4, {"units": "m"}))
+        ds["cap_cs"] = (("time", "cap", "gap"), np.asarray(cap_cs, np.int32), {"units": "1"})
+        ds["cap_cl"] = (("time", "cap", "gap"), np.asarray(cap_cl, np.int32), {"units": "1"})
+    return ds
+
+
+def add_snapshots(ds, snapshot_rotation, positions, species, radius=None):
+    """Add particle snapshots (schema v2) to a Dataset: positions (n_snap, n_grain, 3) in m."""
+    positions = np.asarray(positions, np.float32)
+    species = np.asarray(species, np.int8)
+    radius = np.where(species == 0, R_S, R_L).astype(np.float32) if radius is None else radius
+    rot = np.asarray(snapshot_rotation, float)
+    ds = ds.assign_coords(snapshot_rotation=("snapshot", rot),
+                          snapshot_time=("snapshot", rot / float(ds.attrs["rotation_rate"]), {"units": "s"}))
+    ds["snapshot_position"] = (("snapshot", "grain", "xyz"), positions, {"units": "m"})
+    ds["grain_species"] = (("grain",), species)
+    ds["grain_radius"] = (("grain",), np.asarray(radius, np.float32), {"units": "m"})
+    return ds

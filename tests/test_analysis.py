@@ -121,8 +121,9 @@ def test_min_width_merges_thin_runs_and_wall_rule():
 
 
 def test_count_bands_threshold_is_mean():
-    """Slice "S" only when count > N_s / #slices (a count equal to the mean is "L")."""
-    result = count_bands(np.array([3.0, 3.0, 1.0, 1.0, 2.0, 2.0]))  # mean 2
+    """Slice "S" only when count > N_s / #slices (a count equal to the mean is "L"); the paper's
+    plain rule, without the significance test (6 slices this sparse would be called mixed)."""
+    result = count_bands(np.array([3.0, 3.0, 1.0, 1.0, 2.0, 2.0]), significance=False)  # mean 2
     assert result["bands"] == [("S", 0, 2), ("L", 2, 6)]
 
 
@@ -354,3 +355,425 @@ def test_runs_frame_from_analyze():
     assert {"drum_length", "contrast", "seed", "oscillating", "n_s_bands", "params.mu_ss"} <= set(df.columns)
     table = phase_oscillation(df)
     assert len(table) == 1 and table["n_seeds"].iloc[0] == 2
+
+
+# ==== issue 10: calls that survive growth, plateaus, steps, merging and counting noise ============
+# Fields at 0.1-revolution sampling (the study's), 80 slices of 5 mm, 16,000 small beads.
+
+from bandsim import cli  # noqa: E402
+from bandsim.analysis import (  # noqa: E402
+    band_critical_value,
+    band_motion_summary,
+    band_tracks,
+    cap_layers,
+    final_window,
+    halves_phase,
+    merging_shares,
+    mixed_expectation,
+    open_run,
+    radial_core_series,
+    RunFileError,
+)
+from bandsim.analysis.rates import (  # noqa: E402
+    SIZES,
+    band_count_accuracy,
+    detection_rates,
+    false_band_rates,
+    false_positive_rates,
+)
+
+LEGACY = dict(detrend="linear", min_cycles=2, peak="any")  # the criterion before issue 10
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_growth_then_plateau_is_not_an_oscillation(seed):
+    """The shape of the paper's Fig. 2 (a rise, then a sharp plateau) is not oscillating; the
+    earlier straight-line detrend called it oscillating with a period of half the record."""
+    ds = syn.growth_then_plateau(t_plateau=100.0, sample_every_rev=0.1, seed=seed)
+    res = oscillation_from_dataset(ds)
+    assert not res.oscillating and res.strength < 0.25 * res.threshold
+    legacy = oscillation_from_dataset(ds, **LEGACY)
+    assert legacy.oscillating and legacy.period_rotations == pytest.approx(80.0, rel=0.05)
+
+
+@pytest.mark.parametrize("make", [
+    lambda s: syn.contrast_step(t_step=70.0, sample_every_rev=0.1, seed=s),
+    lambda s: syn.contrast_step(t_step=150.0, before=0.2, sample_every_rev=0.1, seed=s),
+    lambda s: syn.merging(t_start=80.0, duration_rev=40.0, sample_every_rev=0.1, seed=s),
+    lambda s: syn.merging(t_start=120.0, duration_rev=1.0, sample_every_rev=0.1, seed=s),
+    lambda s: syn.evolving_bands(syn.equal_boundaries(5), s_first=False, sample_every_rev=0.1, seed=s,
+                                 contrast=lambda r: 1.0 - np.exp(-r / 120.0)),
+], ids=["step-early", "step-late", "slow-merging", "fast-merging", "growing"])
+def test_steps_merging_growth_are_not_oscillations(make):
+    for seed in (0, 1):
+        res = oscillation_from_dataset(make(seed))
+        assert not res.oscillating and res.strength < 0.25 * res.threshold, (seed, res)
+
+
+def test_oscillation_found_in_the_window_before_merging():
+    """Run C's story: a band oscillates (period 5 rev) until a merging at 100 rev. The window
+    before the merging finds it; the window after it does not; the whole record still does."""
+    ds = syn.merging(t_start=100.0, duration_rev=10.0, sample_every_rev=0.1, oscillation=(5.0, 0.004), seed=3)
+    before = oscillation_from_dataset(ds, window=(10.0, 100.0))
+    assert before.oscillating and before.period_rotations == pytest.approx(5.0, rel=0.03)
+    assert (before.window_from_rev, before.window_to_rev) == (10.0, 100.0)
+    after = oscillation_from_dataset(ds, window=(115.0, 200.0))
+    assert not after.oscillating
+    result = analyze(ds, window=(10.0, 100.0))
+    assert result["oscillating"] and (result["window_from_rev"], result["window_to_rev"]) == (10.0, 100.0)
+    assert analyze(ds, window=(115.0, None))["oscillating"] is False
+
+
+def test_window_errors_name_the_value():
+    ds = syn.still_bands(n_rev=20.0)
+    with pytest.raises(ValueError, match="from < to"):
+        analyze(ds, window=(15.0, 5.0))
+    with pytest.raises(ValueError, match="outside the record"):
+        analyze(ds, window=(30.0, 40.0))
+
+
+def test_a_periodicity_needs_four_cycles():
+    """A strong band motion of period 50 rev in a 160-rev window (3.2 cycles) is not called an
+    oscillation; the same motion at 30 rev (5.3 cycles) is."""
+    slow = oscillation_from_dataset(syn.oscillating_positions(period_rev=50.0, amplitude_m=0.01, seed=1))
+    assert not slow.oscillating
+    fast = oscillation_from_dataset(syn.oscillating_positions(period_rev=30.0, amplitude_m=0.01, seed=1))
+    assert fast.oscillating and fast.period_rotations == pytest.approx(30.0, rel=0.1)
+
+
+# ---- band significance ---------------------------------------------------------------------------
+
+
+def test_mixed_bed_reports_mixed_and_no_band():
+    for seed in range(5):
+        ds = syn.mixed(n_rev=20.0, seed=seed)
+        result = analyze(ds)
+        assert result["band_state"] == "mixed"
+        assert (result["n_s_bands"], result["n_l_bands"]) == (0, 0)
+        assert (result["n_s_bands_paper"], result["n_l_bands_paper"]) == (0, 0)
+        assert result["wall_bands"] == [None, None]
+
+
+def test_false_band_rate_is_the_level():
+    """400 single snapshots of a mixed bed (multinomial, 2,000 beads in 40 slices): bands are
+    reported in a fraction consistent with the level of 1 % (at most 12 of 400: P < 1e-3)."""
+    rng = np.random.default_rng(11)
+    false = sum(count_bands(rng.multinomial(2000, np.full(40, 1 / 40)).astype(float))["state"] != "mixed"
+                for _ in range(400))
+    assert false <= 12
+
+
+def test_critical_value_is_reproducible_and_grows_with_slices():
+    c40 = band_critical_value(40)
+    assert c40 == band_critical_value(40)
+    assert 2.5 < band_critical_value(20) < c40 < band_critical_value(80) < 5.0
+
+
+def test_weak_bands_are_found_and_noise_bands_are_not():
+    """Bands at 30 % contrast over a uniform mixture (16,000 beads) are counted exactly; the same
+    pattern at 1 % contrast is within counting noise and called mixed."""
+    edges, _ = syn.slice_grid()
+    cover = syn.s_cover(syn.equal_boundaries(5), edges, s_first=False)
+    strong, _ = syn.counts_from_cover(cover, contrast=0.3, rng=2)
+    res = count_bands(strong[0].astype(float))
+    assert res["state"] == "banded" and (res["n_s_bands"], res["n_l_bands"]) == (2, 3)
+    faint, _ = syn.counts_from_cover(cover, contrast=0.01, rng=2)
+    assert count_bands(faint[0].astype(float))["state"] == "mixed"
+
+
+def test_mixed_expectation_removes_excluded_volume():
+    """A small bead's centre lies in [R_S, l - R_S]: the end slices of 5 mm expect (5 - 2.4)/5 of
+    a full slice, and the probabilities add up to 1."""
+    _, z = syn.slice_grid(0.2, 40)
+    e, p = mixed_expectation(z, 0.2, 1000.0, 2.4e-3)
+    assert p.sum() == pytest.approx(1.0)
+    assert e[0] / e[1] == pytest.approx(2.6 / 5.0) and e[-1] == pytest.approx(e[0])
+    assert np.allclose(e[1:-1], e[1])
+
+
+# ---- the paper's counting convention -------------------------------------------------------------
+
+
+def test_paper_convention_leaves_out_wall_s_bands():
+    """Run A's final state in the paper's words, 5 L-bands and 4 S-bands with S-bands next to both
+    walls: S L S L S L S L S L S, 6 S + 5 L in full, 4 S + 5 L in the paper's convention."""
+    result = analyze(syn.still_bands(n_bands=11, s_first=True, n_rev=20.0, seed=4))
+    assert (result["n_s_bands"], result["n_l_bands"]) == (6, 5)
+    assert (result["n_s_bands_paper"], result["n_l_bands_paper"]) == (4, 5)
+    assert result["wall_bands"] == ["S", "S"]
+    runs_bc = analyze(syn.still_bands(n_bands=5, s_first=False, n_rev=20.0, seed=4))  # L S L S L: 3 L + 2 S
+    assert (runs_bc["n_s_bands_paper"], runs_bc["n_l_bands_paper"]) == (2, 3) == (
+        runs_bc["n_s_bands"], runs_bc["n_l_bands"])
+
+
+def test_phase_bands_in_either_convention():
+    df = pd.DataFrame(dict(drum_length=[0.4] * 2, contrast=[0.5] * 2, seed=[1, 2], n_s_bands=[3, 4],
+                           n_l_bands=[2, 3], n_s_bands_paper=[1, 2], n_l_bands_paper=[2, 3]))
+    full, paper = phase_bands(df), phase_bands(df, convention="paper")
+    assert full["n_s_bands_median"].iloc[0] == 3.5 and full["convention"].iloc[0] == "full"
+    assert paper["n_s_bands_median"].iloc[0] == 1.5 and paper["convention"].iloc[0] == "paper"
+
+
+# ---- partial Delta_seg ---------------------------------------------------------------------------
+
+
+def test_partial_delta_seg_paper_and_half_normalised():
+    """S pure on [0, l/4] (c_s = 4 cbar there): Delta_seg = 2 (1 - 1/4) = 1.5. Paper's literal
+    partial functions (1/l): left = (1/l)(3 l/4 + l/4) = 1, right = (1/l)(l/2) = 0.5, adding up
+    to 1.5; half-normalised (2/l): 2 and 1, averaging to 1.5."""
+    edges, z = syn.slice_grid()
+    cs, _ = syn.counts_from_cover(syn.s_cover(np.array([[0.0, 0.1, 0.4]]), edges), noise="none")
+    ds = syn.make_dataset(np.repeat(cs, 3, axis=0), rotation=np.array([0.0, 0.5, 1.0]))
+    row = delta_seg_series(ds).iloc[0]
+    assert row["delta_seg"] == pytest.approx(1.5, abs=1e-9)
+    assert (row["delta_seg_left_paper"], row["delta_seg_right_paper"]) == (pytest.approx(1.0), pytest.approx(0.5))
+    assert (row["delta_seg_left_halfnorm"], row["delta_seg_right_halfnorm"]) == (pytest.approx(2.0),
+                                                                                 pytest.approx(1.0))
+    assert row["delta_seg_left"] == row["delta_seg_left_halfnorm"]  # the earlier name, unchanged
+    left, right = delta_seg_halves(cs, z, syn.DRUM_LENGTH, convention="paper")
+    assert float(left[0] + right[0]) == pytest.approx(float(delta_seg(cs, z, syn.DRUM_LENGTH)[0]))
+
+
+# ---- schema v2: cap layers and the radial core ---------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def mixed_particles():
+    """A mixed bed placed bead by bead (excluded volume at the caps), 100 rev every 0.5 rev."""
+    return syn.particle_run([[0.0, 0.2]], mixed=True, rotation=syn.rotations(100.0, 0.5), seed=21)
+
+
+def test_cap_layer_of_a_mixed_bed_is_mixed(mixed_particles):
+    """Centre counts are biased at a flat cap (the end slices hold more small-bead volume than the
+    bed), but by surface gap the contact layer has the bed's mixture: both caps "mixed"."""
+    ds = mixed_particles
+    final = final_profile(ds)
+    cl_end = ds["cl"].values[-21:, [0, -1]].mean(axis=0)
+    share_end = final[[0, -1]] * syn.R_S**3 / (final[[0, -1]] * syn.R_S**3 + cl_end * syn.R_L**3)
+    assert np.all(share_end > 0.7)  # the bias, against 0.5 in the bed
+    res = cap_layers(ds, final_window(ds["rotation"].values))
+    assert res["cap_layer_left"] == res["cap_layer_right"] == "mixed"
+    assert res["cap_s_share_bed"] == pytest.approx(0.5, abs=1e-3)
+    assert analyze(ds)["band_state"] == "mixed"
+
+
+def test_cap_layers_of_each_species_are_found():
+    ds = syn.particle_run([[0.0, 0.2]], mixed=True, cap_layer=("S", "L"), rotation=syn.rotations(100.0, 0.5),
+                          seed=22)
+    result = analyze(ds)
+    assert (result["cap_layer_left"], result["cap_layer_right"]) == ("S", "L")
+    assert result["cap_s_share_left"] == pytest.approx(1.0) and result["cap_s_share_right"] == pytest.approx(0.0)
+
+
+def test_cap_layers_absent_in_schema_v1():
+    result = analyze(syn.still_bands(n_rev=10.0))
+    assert result["cap_layer_left"] is None and result["radial_core_l_bands"] is None
+
+
+def test_radial_core_inside_l_bands():
+    """L S L with 30 % of the S density inside the L-bands, held in a disc of half the bed's
+    radius: the core index in the L-bands is 1 - 1/2 = 0.5 (mean distances 2/3 of each disc's
+    radius); the whole-drum index is diluted by the S-band's small beads."""
+    ds = syn.particle_run([[0.0, 0.05, 0.15, 0.2]], s_first=False, core_fraction=0.3, core_radius_ratio=0.5,
+                          rotation=syn.rotations(20.0, 0.5), seed=23)
+    result = analyze(ds)
+    assert result["radial_core_l_bands"] == pytest.approx(0.5, abs=0.05)
+    per_band = result["radial_core_per_l_band"]
+    assert [b["band"] for b in per_band] == [0, 2]
+    assert all(b["core"] == pytest.approx(0.5, abs=0.07) for b in per_band)
+    series = radial_core_series(ds)
+    assert series["core_all"].mean() < result["radial_core_l_bands"] - 0.15
+
+
+def test_radial_core_series_follows_a_dying_core():
+    """The core shrinks from half the bed's radius to none over 40 rev: the series falls from
+    0.5 to 0 (index 1 - ratio at each sample)."""
+    rot = syn.rotations(40.0, 0.5)
+    ratio = np.linspace(0.5, 1.0, rot.size)
+    ds = syn.particle_run([[0.0, 0.05, 0.15, 0.2]], s_first=False, core_fraction=0.4, core_radius_ratio=ratio,
+                          rotation=rot, seed=24)
+    series = radial_core_series(ds)
+    early, late = series["core_l_bands"].iloc[:10].mean(), series["core_l_bands"].iloc[-10:].mean()
+    assert early == pytest.approx(1 - ratio[:10].mean(), abs=0.06)
+    assert late == pytest.approx(0.0, abs=0.06)
+
+
+# ---- bad input -----------------------------------------------------------------------------------
+
+
+def _bad_files(tmp_path):
+    good = tmp_path / "good.nc"
+    syn.still_bands(n_rev=10.0).to_netcdf(good, format="NETCDF4")
+    data = good.read_bytes()
+    truncated = tmp_path / "truncated.nc"
+    truncated.write_bytes(data[: len(data) // 2])
+    text = tmp_path / "notes.nc"
+    text.write_text("this is not a run file\n")
+    return truncated, text
+
+
+def test_bad_run_files_exit_2_with_one_line(tmp_path, capfd):
+    truncated, text = _bad_files(tmp_path)
+    for path, what in ((truncated, "truncated or damaged"), (text, "not a netCDF file")):
+        for command in (["analyze", str(path)], ["merging", str(path), "--t0", "1"]):
+            assert cli.main(command) == 2
+            out, err = capfd.readouterr()
+            lines = [line for line in err.splitlines() if line.strip()]
+            assert len(lines) == 1 and str(path) in lines[0] and what in lines[0], err
+            assert "Traceback" not in err and out == ""
+    with pytest.raises(RunFileError, match="not a netCDF file"):
+        open_run(text)
+
+
+def test_cli_analyze_window(tmp_path, capsys):
+    path = tmp_path / "run.nc"
+    syn.oscillating_positions(period_rev=4.0, n_rev=60.0, seed=5).to_netcdf(path, format="NETCDF4")
+    assert cli.main(["analyze", str(path), "--from", "20", "--to", "50", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert (result["window_from_rev"], result["window_to_rev"]) == (20.0, 50.0)
+    assert result["oscillating"] and result["oscillation_period_rotations"] == pytest.approx(4.0, rel=0.05)
+
+
+# ==== issue 11: band motion, the phase of the halves, merging ====================================
+
+
+def _band_row(summary, species, at_wall=False):
+    return [m for m in summary if m["species"] == species and m["at_wall"] == at_wall]
+
+
+def test_band_tracks_l_band_moves_s_band_breathes():
+    """S L S L S, both L-bands moving sideways by +-12 mm at constant width, in antiphase: the
+    L-bands' centres oscillate by 12 mm and their widths not at all; the middle S-band (between
+    them) keeps its centre while its width oscillates by 24 mm."""
+    ds = syn.oscillating_positions(period_rev=8.0, amplitude_m=0.012, seed=6)
+    result = analyze(ds)
+    tracks, bands = band_tracks(ds)
+    assert [b["species"] for b in bands] == ["S", "L", "S", "L", "S"]
+    summary = band_motion_summary(tracks, 1 / 8.0)
+    for band in _band_row(summary, "L"):
+        assert band["centre_amplitude_m"] == pytest.approx(0.012, rel=0.08)
+        assert band["width_amplitude_m"] < 0.001
+    middle = summary[2]
+    assert middle["width_amplitude_m"] == pytest.approx(0.024, rel=0.08) and middle["centre_amplitude_m"] < 0.001
+    phase = abs((summary[1]["centre_phase_deg"] - summary[3]["centre_phase_deg"] + 180) % 360 - 180)
+    assert phase > 170  # neighbouring L-bands in antiphase
+    assert result["l_band_position_amplitude_m"] == pytest.approx(0.012, rel=0.08)
+    assert result["l_band_width_amplitude_m"] < 0.001
+
+
+def test_band_tracks_s_bands_breathe_at_fixed_position():
+    ds = syn.oscillating_widths(period_rev=12.0, amplitude_m=0.008, seed=7)
+    result = analyze(ds)
+    assert result["s_band_width_amplitude_m"] == pytest.approx(0.008, rel=0.08)
+    assert result["s_band_position_amplitude_m"] < 0.0008
+
+
+@pytest.mark.parametrize("antiphase,expected", [(True, 180.0), (False, 0.0)])
+def test_halves_phase(antiphase, expected):
+    """Two S-bands breathing in antiphase (one in each half) make Delta_left and Delta_right
+    oscillate in antiphase; breathing in phase, in phase."""
+    ds = syn.oscillating_widths(period_rev=12.0, amplitude_m=0.008, seed=8, antiphase=antiphase)
+    res = halves_phase(delta_seg_series(ds), 1 / 12.0)
+    assert abs((res["halves_phase_deg"] - expected + 180) % 360 - 180) < 10
+    assert res["halves_out_of_phase"] is antiphase
+    assert (res["halves_correlation"] < -0.2) if antiphase else (res["halves_correlation"] > 0.2)
+    result = analyze(ds)
+    assert result["halves_out_of_phase"] is antiphase
+
+
+# A constructed merging with known answers: 42 cm drum, 84 slices of 5 mm. At t0 = 40 rev,
+# seven bands of 6 cm, L0 S1 L2 S3 L4 S5 L6 (100 large grains per L-band, 200 small per S-band).
+# At t1 = 110 rev, five bands: L0' [0, 6], S1' [6, 14], L24' [14, 26], S5' [26, 36], L6' [36, 42] cm.
+# L-bands: L0 -> L0'; L2: 99 -> L24', 1 -> L0'; L4 -> L24'; L6 -> L6'.
+# S-bands: S1 -> S1'; S3: 60 -> S1', 140 -> S5' (it disappears, 30 % left, 70 % right); S5 -> S5'.
+MERGE_T0 = [(0, 6), (6, 12), (12, 18), (18, 24), (24, 30), (30, 36), (36, 42)]  # cm
+MERGE_T1 = [(0, 6), (6, 14), (14, 26), (26, 36), (36, 42)]
+
+
+def _merging_dataset():
+    rng = np.random.default_rng(31)
+    length = 0.42
+    species, start, end = [], [], []
+    for band, dest in ((0, [(0, 100)]), (2, [(2, 99), (0, 1)]), (4, [(2, 100)]), (6, [(4, 100)])):
+        for target, n in dest:
+            species += [1] * n
+            start += [band] * n
+            end += [target] * n
+    for band, dest in ((1, [(1, 200)]), (3, [(1, 60), (3, 140)]), (5, [(3, 200)])):
+        for target, n in dest:
+            species += [0] * n
+            start += [band] * n
+            end += [target] * n
+    species = np.array(species)
+
+    def positions(bands_cm, labels):
+        lo = np.array([bands_cm[k][0] for k in labels]) / 100 + 1e-3
+        hi = np.array([bands_cm[k][1] for k in labels]) / 100 - 1e-3
+        z = rng.uniform(lo, hi)
+        x, y = syn._disc(rng, z.size, syn.BED_RADIUS)
+        return np.column_stack([x, y, z])
+
+    snaps = np.stack([positions(MERGE_T0, start), positions(MERGE_T1, end)])
+    edges, _ = syn.slice_grid(length, 84)
+    counts = [syn.observe(*snap.T, species, edges, length)[:2] for snap in snaps]
+    cs = np.stack([counts[0][0], counts[0][0], counts[1][0], counts[1][0]])
+    cl = np.stack([counts[0][1], counts[0][1], counts[1][1], counts[1][1]])
+    ds = syn.make_dataset(cs, cl, np.array([0.0, 40.0, 110.0, 120.0]), drum_length=length,
+                          n_small=int((species == 0).sum()), n_large=int((species == 1).sum()))
+    return syn.add_snapshots(syn.to_v2(ds), [40.0, 110.0], snaps, species)
+
+
+@pytest.fixture(scope="module")
+def merging_run():
+    return _merging_dataset()
+
+
+def test_merging_shares_constructed_case(merging_run):
+    res = merging_shares(merging_run, 40.0)
+    assert (res["t0_rev"], res["t1_rev"]) == (40.0, 110.0)
+    assert [b["species"] for b in res["bands_t0"]] == list("LSLSLSL")
+    assert [b["species"] for b in res["bands_t1"]] == list("LSLSL")
+    assert [round(100 * b["z_to_m"]) for b in res["bands_t1"]] == [6, 14, 26, 36, 42]
+    final_l = {f["band"]: f for f in res["L"]["final"]}
+    assert final_l[0]["n_grains"] == 101 and final_l[0]["origin"] == {0: pytest.approx(100 / 101),
+                                                                       2: pytest.approx(1 / 101)}
+    assert final_l[2]["origin"] == {2: pytest.approx(99 / 199), 4: pytest.approx(100 / 199)}
+    assert final_l[4]["origin"] == {6: 1.0}
+    fate = {f["band"]: f["fate"] for f in res["L"]["initial"]}
+    assert fate[2] == {0: pytest.approx(0.01), 2: pytest.approx(0.99)}  # > 99 % to one side
+    (gone_l,) = res["L"]["disappeared"]
+    assert gone_l["band"] == 2 and gone_l["to_right"] == pytest.approx(0.99) and gone_l["to_left"] == pytest.approx(0.01)
+    (gone_s,) = res["S"]["disappeared"]
+    assert gone_s["band"] == 3 and (gone_s["to_left"], gone_s["to_right"]) == (pytest.approx(0.3), pytest.approx(0.7))
+    assert gone_s["to_other_species"] == 0.0
+
+
+def test_cli_merging_json(merging_run, tmp_path, capsys):
+    path = tmp_path / "merge.nc"
+    merging_run.to_netcdf(path, format="NETCDF4")
+    assert cli.main(["merging", str(path), "--t0", "40", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["S"]["disappeared"][0]["to_right"] == pytest.approx(0.7)
+    assert out["L"]["final"][1]["origin"]["2"] == pytest.approx(99 / 199)  # JSON keys are strings
+    assert cli.main(["merging", str(path), "--t0", "40"]) == 0
+    text = capsys.readouterr().out
+    assert "70.0 % right" in text and "band 3 at t0 disappeared" in text
+    assert cli.main(["merging", str(path), "--t0", "70"]) == 2  # no snapshot there
+
+
+def test_merging_without_snapshots_is_an_input_error():
+    with pytest.raises(ValueError, match="snapshot_revolutions"):
+        merging_shares(syn.still_bands(n_rev=10.0), 5.0)
+
+
+# ---- the rates module runs (the full tables: benchmarks/analysis_rates.py) ------------------------
+
+
+def test_rates_module_smoke():
+    size = SIZES["default"]
+    fp = false_positive_rates([size], scenarios=["plateauing", "merging"], n_trials=3, criteria=["new"])
+    assert [r["flagged"] for r in fp] == [0, 0]
+    det = detection_rates(size, [3e-3], [2.0], kinds=("position",), n_trials=3)
+    assert det[0]["rate"] == 1.0
+    assert false_band_rates([size], n_trials=5, noises=("frozen",))[0]["false"] == 0
+    assert band_count_accuracy([size], contrasts=(1.0,), n_trials=5)[0]["exact"] == 1.0

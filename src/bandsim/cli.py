@@ -1,4 +1,4 @@
-"""The ``bandsim`` command: run, collide, bench, analyze.
+"""The ``bandsim`` command: run, collide, bench, analyze, merging.
 
 Exit statuses: 0 success; 2 invalid input (config, arguments); 3 the simulation became
 unphysical (NaN, grain out of the drum, overlap beyond bound); 4 the bed did not settle;
@@ -139,13 +139,37 @@ def cmd_bench(args) -> int:
 def cmd_analyze(args) -> int:
     from .analysis import analyze_file
 
-    res = analyze_file(args.run)
+    window = None if args.from_rev is None and args.to_rev is None else (args.from_rev, args.to_rev)
+    res = analyze_file(args.run, window=window)
     if args.json:
         _print_json(res)
     else:
         for k, v in res.items():
-            if k != "parameters":
-                print(f"{k:32s} {v}")
+            if k not in ("params", "band_motion", "radial_core_per_l_band", "bands"):
+                print(f"{k:36s} {v}")
+    return 0
+
+
+def cmd_merging(args) -> int:
+    from .analysis import merging_shares, open_run
+
+    res = merging_shares(open_run(args.run), args.t0, args.t1)
+    if args.json:
+        _print_json(res)
+        return 0
+    print(f"bands at t0 = {res['t0_rev']:g} rev and t1 = {res['t1_rev']:g} rev (z in cm):")
+    for when in ("t0", "t1"):
+        print(f"  {when}: " + "  ".join(f"{b['band']}:{b['species']}[{100 * b['z_from_m']:.1f}-{100 * b['z_to_m']:.1f}]"
+                                        for b in res[f"bands_{when}"]))
+    for sp, grains in (("L", "large"), ("S", "small")):
+        print(f"{sp}-bands at t1, share of their {grains} grains from each band at t0:")
+        for f in res[sp]["final"]:
+            origin = ", ".join(f"band {k}: {100 * v:.1f} %" for k, v in sorted(f["origin"].items()))
+            print(f"  band {f['band']} ({f['n_grains']} grains): {origin}")
+        for d in res[sp]["disappeared"]:
+            print(f"  band {d['band']} at t0 disappeared ({d['n_grains']} grains): {100 * d['to_left']:.1f} % went "
+                  f"left, {100 * d['to_right']:.1f} % right, {100 * d['to_other_species']:.1f} % into "
+                  f"bands of the other species")
     return 0
 
 
@@ -185,10 +209,23 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
 
-    a = sub.add_parser("analyze", help="segregation, bands and oscillations of a run file")
+    a = sub.add_parser("analyze", help="segregation, bands and oscillations of a run file (docs/analysis.md)")
     a.add_argument("run", help="run netCDF file")
-    a.add_argument("--json", action="store_true")
+    a.add_argument("--from", dest="from_rev", type=float, default=None, metavar="REV",
+                   help="start of the window of the oscillation tests (revolutions; default: after the first "
+                        "20 %% of the record)")
+    a.add_argument("--to", dest="to_rev", type=float, default=None, metavar="REV",
+                   help="end of that window (revolutions; default: the end of the record)")
+    a.add_argument("--json", action="store_true", help="print JSON")
     a.set_defaults(func=cmd_analyze)
+
+    m = sub.add_parser("merging", help="where the grains of each band at t0 went (particle snapshots; paper Fig. 5)")
+    m.add_argument("run", help="run netCDF file with particle snapshots (snapshot_revolutions)")
+    m.add_argument("--t0", type=float, required=True, metavar="REV", help="revolution of the initial bands")
+    m.add_argument("--t1", type=float, default=None, metavar="REV", help="revolution of the final bands "
+                   "(default: the last snapshot)")
+    m.add_argument("--json", action="store_true", help="print JSON")
+    m.set_defaults(func=cmd_merging)
     return p
 
 

@@ -9,11 +9,25 @@ from numbers import Integral, Real
 import numpy as np
 import xarray as xr
 
-from .bands import count_bands, final_window
-from .oscillation import detect_oscillation
-from .segregation import delta_seg_mixed, delta_seg_series
+from pathlib import Path
 
-__all__ = ["REQUIRED_ATTRS", "validate_schema", "run_parameters", "analyze", "analyze_file"]
+from .bands import DEFAULT_LEVEL, count_bands, final_window, mixed_expectation
+from .caps import cap_layers
+from .core import radial_core_per_band, radial_core_series
+from .motion import band_motion_summary, band_tracks, halves_phase
+from .oscillation import DEFAULT_MIN_CYCLES, detect_oscillation
+from .segregation import delta_seg_mixed, delta_seg_series, slice_edges
+
+__all__ = [
+    "REQUIRED_ATTRS",
+    "RunFileError",
+    "validate_schema",
+    "run_parameters",
+    "open_run",
+    "analyze",
+    "analyze_dataset",
+    "analyze_file",
+]
 
 REQUIRED_VARIABLES = ("cs", "cl")
 REQUIRED_COORDS = {"time": "time", "rotation": "time", "z": "z"}  # name -> its dimension
@@ -92,60 +106,119 @@ def _find(params: dict, key: str):
     return None
 
 
-def analyze(
+def _radius(params: dict, attrs, key: str):
+    value = _find(params, key)
+    if not isinstance(value, Real):
+        value = attrs.get(key)
+    return float(value) if isinstance(value, (Real, np.floating, np.integer)) and not isinstance(value, bool) else None
+
+
+def _mean_or_none(values):
+    values = [v for v in values if v is not None and np.isfinite(v)]
+    return float(np.mean(values)) if values else None
+
+
+def analyze_dataset(
     ds,
+    window=None,
     last_fraction: float = 0.1,
     transient_fraction: float = 0.2,
     min_band_width: int = 2,
     alpha: float = 0.01,
+    band_level: float = DEFAULT_LEVEL,
+    min_cycles: int = DEFAULT_MIN_CYCLES,
+    cap_level: float = 0.01,
 ) -> dict:
     """All one-run metrics as a JSON-serialisable dict (plain floats, ints, bools, str, None).
 
-    Keys (docs/analysis.md defines each): rotations (rev simulated), n_samples, n_slices,
-    delta_seg, delta_seg_left, delta_seg_right (means over the last ``last_fraction`` of the
-    revolutions), delta_seg_mixed (noise floor for the same bead count and slices), n_s_bands,
-    n_l_bands, wall_bands, band_min_width (slices), oscillating, oscillation_period_rotations
-    (rev), oscillation_strength, oscillation_threshold, radial_segregation (final mean, if in the
-    file), drum_length (m), rotation_rate (rev/s), n_small, n_large, seed, mu_ss, mu_ll, contrast
-    (mu_ss / mu_ll), params (the run configuration) and analysis (the settings used here).
+    ``window`` = (from_rev, to_rev), either end None for the record's: the window of the
+    time-resolved tests (oscillation, band motion, phase of the halves); default (None) the
+    record after its first ``transient_fraction`` of the revolutions. The final state (bands,
+    Delta_seg, cap layers, radial core) is always the last ``last_fraction`` of the record.
+    docs/analysis.md defines every key.
     """
     validate_schema(ds)
     cs = ds["cs"].transpose("time", "z").values
     rotation = np.asarray(ds["rotation"].values, dtype=float)
     z = np.asarray(ds["z"].values, dtype=float)
     drum_length = float(ds.attrs["drum_length"])
+    params = run_parameters(ds.attrs)
+    r_small = _radius(params, ds.attrs, "r_small")
 
     series = delta_seg_series(ds)
     final = final_window(rotation, last_fraction)
-    means = series.loc[final, ["delta_seg", "delta_seg_left", "delta_seg_right"]].mean()
+    keys = ["delta_seg", "delta_seg_left", "delta_seg_right", "delta_seg_left_paper", "delta_seg_right_paper",
+            "delta_seg_left_halfnorm", "delta_seg_right_halfnorm"]
+    means = series.loc[final, keys].mean()
     n_counted = int(round(float(cs[final].sum(axis=1).mean())))
-    bands = count_bands(cs[final].mean(axis=0), min_width=min_band_width)
-    osc = detect_oscillation(cs, rotation, z, transient_fraction=transient_fraction, alpha=alpha)
+    profile = cs[final].mean(axis=0)
+    expected, _ = mixed_expectation(z, drum_length, profile.sum(), r_small)
+    bands = count_bands(profile, expected=expected, min_width=min_band_width, level=band_level)
+    osc = detect_oscillation(cs, rotation, z, transient_fraction=transient_fraction, alpha=alpha, window=window,
+                             min_cycles=min_cycles)
+    freq = osc.frequency_per_rotation if osc.oscillating else None
+    phase = halves_phase(series, freq, window, transient_fraction, min_cycles)
+    tracks, _ = band_tracks(ds, window, transient_fraction, min_band_width, band_level)
+    motion = band_motion_summary(tracks, freq, min_cycles)
+    inner = [m for m in motion if not m["at_wall"]]
 
     radial = None
     if "radial_segregation" in ds.data_vars:
         radial = float(np.nanmean(np.asarray(ds["radial_segregation"].values, dtype=float)[final]))
+    core = radial_core_series(ds, min_width=min_band_width)
+    core_final = core.loc[final, "core_l_bands"] if len(core) else []
+    per_band = radial_core_per_band(ds, bands["bands"], final)
 
-    params = run_parameters(ds.attrs)
+    edges = slice_edges(z, drum_length)
     mu_ss, mu_ll = _find(params, "mu_ss"), _find(params, "mu_ll")
     contrast = mu_ss / mu_ll if isinstance(mu_ss, Real) and isinstance(mu_ll, Real) and mu_ll else None
+    lo, hi = osc.window_from_rev, osc.window_to_rev
     out = {
         "rotations": float(rotation.max()),
         "n_samples": int(cs.shape[0]),
         "n_slices": int(cs.shape[1]),
+        "schema_version": ds.attrs.get("schema_version"),
+        "complete": bool(ds.attrs.get("complete", 1)),
+        "stop_reason": ds.attrs.get("stop_reason", ""),
+        "engine_digest": ds.attrs.get("engine_digest"),
         "delta_seg": means["delta_seg"],
         "delta_seg_left": means["delta_seg_left"],
         "delta_seg_right": means["delta_seg_right"],
+        "delta_seg_left_paper": means["delta_seg_left_paper"],
+        "delta_seg_right_paper": means["delta_seg_right_paper"],
+        "delta_seg_left_halfnorm": means["delta_seg_left_halfnorm"],
+        "delta_seg_right_halfnorm": means["delta_seg_right_halfnorm"],
         "delta_seg_mixed": delta_seg_mixed(n_counted, cs.shape[1], drum_length, z=z),
+        "band_state": bands["state"],
         "n_s_bands": bands["n_s_bands"],
         "n_l_bands": bands["n_l_bands"],
+        "n_s_bands_paper": bands["n_s_bands_paper"],
+        "n_l_bands_paper": bands["n_l_bands_paper"],
         "wall_bands": bands["wall_bands"],
+        "bands": [dict(species=sp, z_from_m=float(edges[a]), z_to_m=float(edges[b]), statistic=t)
+                  for (sp, a, b), t in zip(bands["bands"], bands["band_statistics"])],
         "band_min_width": bands["min_width"],
+        "band_level": bands["band_level"],
+        "band_critical": bands["band_critical"],
         "oscillating": osc.oscillating,
         "oscillation_period_rotations": osc.period_rotations,
         "oscillation_strength": osc.strength,
         "oscillation_threshold": osc.threshold,
+        "oscillation_frequency_per_rotation": osc.frequency_per_rotation,
+        "oscillation_wavenumber_per_m": osc.wavenumber_per_m,
+        "oscillation_min_cycles": osc.min_cycles,
+        "window_from_rev": lo,
+        "window_to_rev": hi,
+        **phase,
+        "band_motion": motion,
+        "l_band_position_amplitude_m": _mean_or_none([m["centre_amplitude_m"] for m in inner if m["species"] == "L"]),
+        "l_band_width_amplitude_m": _mean_or_none([m["width_amplitude_m"] for m in inner if m["species"] == "L"]),
+        "s_band_position_amplitude_m": _mean_or_none([m["centre_amplitude_m"] for m in inner if m["species"] == "S"]),
+        "s_band_width_amplitude_m": _mean_or_none([m["width_amplitude_m"] for m in inner if m["species"] == "S"]),
+        **cap_layers(ds, final, level=cap_level),
         "radial_segregation": radial,
+        "radial_core_l_bands": _mean_or_none(list(core_final)),
+        "radial_core_per_l_band": per_band,
         "drum_length": drum_length,
         "rotation_rate": float(ds.attrs["rotation_rate"]),
         "n_small": ds.attrs["n_small"],
@@ -156,17 +229,62 @@ def analyze(
         "contrast": contrast,
         "params": params,
         "analysis": {
+            "window": [lo, hi],
             "last_fraction": last_fraction,
             "transient_fraction": transient_fraction,
             "min_band_width": min_band_width,
             "alpha": alpha,
+            "band_level": band_level,
+            "min_cycles": min_cycles,
+            "cap_level": cap_level,
+            "oscillation_detrend": osc.detrend,
+            "oscillation_peak": osc.peak,
         },
     }
     return _plain(out)
 
 
-def analyze_file(path, **kwargs) -> dict:
-    """``analyze`` on a run file: opened with xarray, read fully into memory, closed."""
-    with xr.open_dataset(path) as ds:
-        ds = ds.load()
-    return analyze(ds, **kwargs)
+# The name the study has always called; the same function.
+analyze = analyze_dataset
+
+
+class RunFileError(ValueError):
+    """A run file that cannot be read: not netCDF, truncated or damaged, or not the schema."""
+
+
+_SIGNATURES = (b"\x89HDF\r\n\x1a\n", b"CDF\x01", b"CDF\x02", b"CDF\x05")
+
+
+def open_run(path):
+    """The run file at ``path`` read fully into memory (xarray Dataset), the file closed.
+
+    Raises FileNotFoundError, or RunFileError with one line naming the file: not a netCDF file
+    (by its signature), truncated or damaged (the netCDF library cannot read it), or lacking
+    what docs/schema.md requires.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such run file")
+    if path.is_dir():
+        raise RunFileError(f"{path}: is a directory, not a run file")
+    with open(path, "rb") as fh:
+        head = fh.read(8)
+    if not any(head.startswith(sig) for sig in _SIGNATURES):
+        what = "empty" if not head else "not a netCDF file"
+        raise RunFileError(f"{path}: {what} (a run file is netCDF; see docs/schema.md)")
+    try:
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+    except Exception as exc:  # the netCDF/HDF5 layers raise OSError, RuntimeError, KeyError, ...
+        raise RunFileError(f"{path}: truncated or damaged netCDF file ({type(exc).__name__}: "
+                           f"{str(exc).splitlines()[0] if str(exc) else 'unreadable'})") from None
+    try:
+        validate_schema(ds)
+    except ValueError as exc:
+        raise RunFileError(f"{path}: {exc}") from None
+    return ds
+
+
+def analyze_file(path, window=None, **kwargs) -> dict:
+    """``analyze_dataset`` on a run file (``open_run``: errors name the file)."""
+    return analyze_dataset(open_run(path), window=window, **kwargs)

@@ -1,38 +1,43 @@
 """Detection of band oscillations from the 2-D Fourier transform of c_s(z, t).
 
 The paper (Taberlet, Losert & Richard 2004) detects oscillating bands as a peak in the 2-D
-Fourier transform of the space-time plot c_s(z, t). Here:
+Fourier transform of the space-time plot c_s(z, t). Here (docs/analysis.md gives the measured
+rates behind every choice):
 
-1. Record: the samples after an initial transient (``transient_fraction`` of the revolutions,
-   default 0.2), on a uniform grid in revolutions (linear interpolation if the sampling is not
-   uniform).
-2. Fluctuation field: cs(t, z) minus a straight line in time fitted per slice (this removes the
-   still band pattern and slow drift), times a Hann window in time.
+1. Record: the samples inside the analysis window [from_rev, to_rev] (default: the whole record
+   after an initial transient of ``transient_fraction`` = 20 % of the revolutions), on a uniform
+   grid in revolutions (linear interpolation if the sampling is not uniform).
+2. Fluctuation field: cs(t, z) minus a per-slice **running median** in time whose width is twice
+   the longest tested period, minus its mean over z at each time (the k = 0 mode: the total
+   count, which band motion leaves unchanged), times a Hann window in time. The running median
+   of a monotone sequence is the sequence itself, so growth, plateaus, steps and merging (each
+   slice's count evolving monotonically) leave no residual, whereas an oscillation spanning
+   two or more periods of the median's width has a median near its mean and survives. A
+   straight-line detrend (the earlier method) leaves a kink or a step as power in the lowest
+   frequency bins, which were then called an oscillation.
 3. 2-D spectrum P(f, k) = |FFT_t,z|^2 (f in cycles per revolution, k in cycles per metre), and
    its k-integrated temporal spectrum S(f) = sum_k P(f, k) / n_z (Parseval: the sum over slices
    of the per-slice periodograms), so that a band oscillation at any wavenumber (a moving
    L-band, a breathing S-band, neighbours in antiphase) adds up in one frequency bin.
-4. Tested frequencies: periods strictly longer than 2 samples and at most half of the record
-   (bins j with 2 <= j < n_t / 2).
-5. Noise floor B(f): a robust (least-absolute-deviation, i.e. median) fit of log S against a
-   polynomial in log f (degree 2 with >= 40 tested bins, 1 with >= 16, else 0) over the tested
-   bins: it estimates the median of the spectrum and follows a smooth red background (drift,
+4. Tested frequencies: at least ``min_cycles`` (default 4) full cycles inside the window and a
+   period longer than 2 samples (rFFT bins j with min_cycles <= j < n_t / 2): a periodicity
+   claim needs several periods, and the lowest bins are where slow non-stationary evolution
+   leaks.
+5. Peak candidates: only bins where S(f) is a local maximum (S(f_j) >= S(f_j-1), S(f_j+1)): a
+   spectrum falling from the lowest bins is a slope (slow evolution), not a peak.
+6. Noise floor B(f): a robust (least-absolute-deviation, i.e. median) fit of log S against a
+   polynomial in log f (degree 2 with >= 40 fitted bins, 1 with >= 16, else 0) over the tested
+   bins and the two bins below them (so that the lowest tested bins are not at the end of the
+   fitted range, where the polynomial bends towards a peak): it estimates the median of the spectrum and follows a smooth red background (drift,
    wandering bands) while ignoring narrow peaks.
-6. Strength = max_f S(f) / B(f) (dimensionless). The run oscillates when the strength reaches
+7. Strength = max over the candidates of S(f) / B(f) (dimensionless). The run oscillates when the strength reaches
    the threshold K of ``significance_threshold``: the ratio with a family-wise false-alarm
    probability alpha (default 0.01) over all tested bins, in the worst case for the noise, where
    S(f) has two degrees of freedom (S / median ~ Exp(1) / ln 2, so P(S / median > K) = 2^-K),
-   including the scatter of the fitted floor (asymptotic variance of median regression). K is
-   about log2(n_tests / alpha) plus a margin for the fit: 15 to 40 in practice. S(f) is a
-   positive sum of exponential variables, one pair of degrees of freedom per independent noise
-   mode, so with many slices of independent counting noise it is far more concentrated and the
-   false-alarm rate is ~0.
-7. Period: 1 / f at the peak, refined by Gaussian (log-parabolic) interpolation over the three
+   including the scatter of the fitted floor (asymptotic variance of median regression).
+8. Period: 1 / f at the peak, refined by Gaussian (log-parabolic) interpolation over the three
    bins around it; if a significant bin sits at 1/2 or 1/3 of the peak frequency, the lowest one
    (the fundamental) gives the period.
-
-``false_positive_rate`` measures the fraction of still-band + Poisson-noise fields flagged;
-the measured figures are in docs/analysis.md.
 """
 
 from __future__ import annotations
@@ -40,13 +45,17 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+import pandas as pd
 from scipy import signal
 from scipy.interpolate import interp1d
 from scipy.optimize import brentq
 
 __all__ = [
     "OscillationResult",
+    "DEFAULT_MIN_CYCLES",
+    "analysis_window",
     "uniform_record",
+    "running_median_trend",
     "fluctuation_field",
     "spectrum_2d",
     "tested_bins",
@@ -59,6 +68,7 @@ __all__ = [
 ]
 
 MIN_TESTED_BINS = 8
+DEFAULT_MIN_CYCLES = 4
 
 
 @dataclass(frozen=True)
@@ -70,7 +80,9 @@ class OscillationResult:
     (dimensionless), None when the record is too short to test. threshold: K (dimensionless).
     frequency_per_rotation (cycles/rev) and wavenumber_per_m (|k| of the strongest 2-D cell at
     that frequency, cycles/m) of the peak. n_samples: samples in the tested record.
-    n_tests: number of tested frequency bins.
+    n_tests: number of tested frequency bins. window_from_rev, window_to_rev: the analysed
+    window (rev). min_cycles: cycles required inside it. detrend: "median" or "linear". peak:
+    "local_max" or "any". floor_low: untested bins below the tested ones in the floor fit.
     """
 
     oscillating: bool
@@ -81,31 +93,61 @@ class OscillationResult:
     wavenumber_per_m: float | None
     n_samples: int
     n_tests: int
+    window_from_rev: float | None = None
+    window_to_rev: float | None = None
+    min_cycles: int = DEFAULT_MIN_CYCLES
+    detrend: str = "median"
+    peak: str = "local_max"
+    floor_low: int = 2
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
-def uniform_record(cs, rotation, transient_fraction: float = 0.2):
-    """Samples after the transient on a uniform grid in revolutions.
+def analysis_window(rotation, window=None, transient_fraction: float = 0.2) -> tuple[float, float]:
+    """The analysed window (from_rev, to_rev) in revolutions.
 
-    ``cs`` (n_t, n_z) small beads per slice, ``rotation`` (n_t,) in rev. Keeps samples with
-    rotation >= r_start + transient_fraction * (r_end - r_start). Returns (field (m, n_z) float,
-    step in rev). Non-uniform sampling (relative spread of the steps > 1e-3) is linearly
-    interpolated onto the median step.
+    ``window`` = (from_rev, to_rev), either may be None (record start / end); default: the
+    record after its first ``transient_fraction`` of the revolutions. Raises ValueError naming
+    the value and the allowed range when the window is empty or outside the record.
+    """
+    rotation = np.asarray(rotation, dtype=float)
+    if rotation.size == 0:
+        raise ValueError("empty record: no samples")
+    r0, r1 = float(np.min(rotation)), float(np.max(rotation))
+    if window is None:
+        if not 0 <= transient_fraction < 1:
+            raise ValueError(f"transient_fraction = {transient_fraction!r}; allowed: 0 <= value < 1")
+        return r0 + transient_fraction * (r1 - r0), r1
+    lo, hi = window
+    lo = r0 if lo is None else float(lo)
+    hi = r1 if hi is None else float(hi)
+    if not (np.isfinite(lo) and np.isfinite(hi)) or hi <= lo:
+        raise ValueError(f"window = ({lo!r}, {hi!r}) rev: need from < to (finite revolutions)")
+    if lo >= r1 or hi <= r0:
+        raise ValueError(f"window = ({lo!r}, {hi!r}) rev lies outside the record; allowed: {r0:g} to {r1:g} rev")
+    return max(lo, r0), min(hi, r1)
+
+
+def uniform_record(cs, rotation, transient_fraction: float = 0.2, window=None):
+    """Samples inside the analysis window on a uniform grid in revolutions.
+
+    ``cs`` (n_t, n_z) small beads per slice, ``rotation`` (n_t,) in rev; ``window`` and
+    ``transient_fraction`` as in ``analysis_window``. Returns (field (m, n_z) float, step in
+    rev). Non-uniform sampling (relative spread of the steps > 1e-3) is linearly interpolated
+    onto the median step.
     """
     cs = np.asarray(cs, dtype=float)
     rotation = np.asarray(rotation, dtype=float)
     if cs.ndim != 2 or cs.shape[0] != rotation.size:
         raise ValueError("cs must be (time, z) with one row per rotation sample")
-    if not 0 <= transient_fraction < 1:
-        raise ValueError("transient_fraction must be in [0, 1)")
     order = np.argsort(rotation, kind="stable")
     cs, rotation = cs[order], rotation[order]
     if rotation.size < 2:
         return cs, float("nan")
-    r0, r1 = rotation[0], rotation[-1]
-    keep = rotation >= r0 + transient_fraction * (r1 - r0)
+    lo, hi = analysis_window(rotation, window, transient_fraction)
+    eps = 1e-9 * max(1.0, abs(hi))
+    keep = (rotation >= lo - eps) & (rotation <= hi + eps)
     x, r = cs[keep], rotation[keep]
     if r.size < 2:
         return x, float("nan")
@@ -119,10 +161,40 @@ def uniform_record(cs, rotation, transient_fraction: float = 0.2):
     return x, step
 
 
-def fluctuation_field(x) -> np.ndarray:
-    """Per-slice linear detrend in time, times a periodic Hann window (same units as ``x``)."""
+def running_median_trend(x, width: int) -> np.ndarray:
+    """Per-column centred running median in time (axis 0) over ``width`` samples (made odd).
+
+    The record is padded at both ends with its first and last rows (so a monotone column is
+    reproduced exactly, ends included: the median of a monotone window is its centre). pandas'
+    rolling median (a skip list, O(n log width)) does the work.
+    """
     x = np.asarray(x, dtype=float)
-    y = signal.detrend(x, axis=0, type="linear")
+    n = x.shape[0]
+    width = int(max(1, min(width, 2 * n - 1)))
+    width += 1 - width % 2
+    half = width // 2
+    flat = x.reshape(n, -1)
+    padded = np.concatenate([np.repeat(flat[:1], half, axis=0), flat, np.repeat(flat[-1:], half, axis=0)])
+    med = pd.DataFrame(padded).rolling(width, center=True).median().to_numpy()[half : half + n]
+    return med.reshape(x.shape)
+
+
+def fluctuation_field(x, detrend: str = "median", min_cycles: int = DEFAULT_MIN_CYCLES) -> np.ndarray:
+    """The field whose spectrum is tested (same units as ``x``, (n_t, n_z)).
+
+    detrend "median": minus a per-slice running median of width 2 n_t / min_cycles (twice the
+    longest tested period); "linear": minus a per-slice straight line (the earlier method).
+    Then minus the mean over slices at each time (the k = 0 mode), times a periodic Hann window.
+    """
+    x = np.asarray(x, dtype=float)
+    if detrend == "median":
+        y = x - running_median_trend(x, int(round(2 * x.shape[0] / max(1, min_cycles))))
+    elif detrend == "linear":
+        y = signal.detrend(x, axis=0, type="linear")
+    else:
+        raise ValueError(f"detrend = {detrend!r}; allowed: 'median', 'linear'")
+    if y.shape[1] > 1:
+        y = y - y.mean(axis=1, keepdims=True)
     return y * signal.windows.hann(x.shape[0], sym=False)[:, None]
 
 
@@ -140,10 +212,10 @@ def spectrum_2d(y, step_rotations: float, slice_width_m: float = 1.0):
     return power, f, k
 
 
-def tested_bins(n_samples: int) -> np.ndarray:
-    """Indices j of the rFFT bins tested: period n/j longer than 2 samples and <= n/2 samples."""
+def tested_bins(n_samples: int, min_cycles: int = DEFAULT_MIN_CYCLES) -> np.ndarray:
+    """Indices j of the rFFT bins tested: j >= min_cycles cycles in the record, period n/j > 2 samples."""
     j = np.arange(n_samples // 2 + 1)
-    return j[(j >= 2) & (2 * j < n_samples)]
+    return j[(j >= max(1, int(min_cycles))) & (2 * j < n_samples)]
 
 
 def _l1_polyfit(a, y, n_iter: int = 100) -> np.ndarray:
@@ -186,6 +258,7 @@ def noise_floor(f, s):
     return np.exp(a @ beta), leverage
 
 
+FLOOR_EXTRA_LOW = 2  # untested bins below the tested range that the floor fit includes
 # Probabilists' Gauss-Hermite rule for expectations over a standard normal variable.
 _GH_X, _GH_W = np.polynomial.hermite_e.hermegauss(48)
 _GH_W = _GH_W / np.sqrt(2.0 * np.pi)
@@ -229,6 +302,11 @@ def detect_oscillation(
     z=None,
     transient_fraction: float = 0.2,
     alpha: float = 0.01,
+    window=None,
+    min_cycles: int = DEFAULT_MIN_CYCLES,
+    detrend: str = "median",
+    peak: str = "local_max",
+    floor_low: int | None = None,
 ) -> OscillationResult:
     """Detect oscillating bands in a space-time field (module docstring gives the method).
 
@@ -237,30 +315,58 @@ def detect_oscillation(
     cs : (n_t, n_z) small beads per slice.
     rotation : (n_t,) revolutions (rev).
     z : (n_z,) slice centres (m), only for the reported wavenumber (default 1 m spacing).
-    transient_fraction : fraction of the revolutions skipped at the start (0.2).
+    transient_fraction : fraction of the revolutions skipped at the start (0.2) when no window.
     alpha : family-wise false-alarm probability (worst case) that sets the threshold K.
+    window : (from_rev, to_rev) analysed window in revolutions (None: after the transient).
+    min_cycles : full cycles the window must hold at the longest tested period (4).
+    detrend : "median" (default) or "linear" (the earlier method, kept for comparison).
+    peak : "local_max" (default: only bins where S(f) is a local maximum can be the peak) or
+        "any" (the earlier method).
+    floor_low : untested bins below the tested range included in the floor fit (default
+        FLOOR_EXTRA_LOW = 2; 0: the earlier method).
     """
-    x, step = uniform_record(cs, rotation, transient_fraction)
+    if int(min_cycles) < 1:
+        raise ValueError(f"min_cycles = {min_cycles!r}; allowed: integer >= 1")
+    rotation = np.asarray(rotation, dtype=float)
+    lo, hi = analysis_window(rotation, window, transient_fraction) if rotation.size else (None, None)
+    x, step = uniform_record(cs, rotation, transient_fraction, window)
     n_t, n_z = x.shape
-    bins = tested_bins(n_t)
-    none = OscillationResult(False, None, None, None, None, None, int(n_t), int(bins.size))
+    bins = tested_bins(n_t, min_cycles)
+    floor_low = FLOOR_EXTRA_LOW if floor_low is None else int(floor_low)
+    meta = dict(window_from_rev=lo, window_to_rev=hi, min_cycles=int(min_cycles), detrend=detrend, peak=peak,
+                floor_low=floor_low)
+    none = OscillationResult(False, None, None, None, None, None, int(n_t), int(bins.size), **meta)
     if bins.size < MIN_TESTED_BINS or not np.isfinite(step):
         return none
-    y = fluctuation_field(x)
+    y = fluctuation_field(x, detrend, min_cycles)
     scale = np.abs(x).mean() + 1.0
     if np.sqrt(np.mean(y**2)) <= 1e-9 * scale:  # no fluctuation at all: nothing to detect
-        return OscillationResult(False, None, 0.0, None, None, None, int(n_t), int(bins.size))
+        return OscillationResult(False, None, 0.0, None, None, None, int(n_t), int(bins.size), **meta)
     dz = float(np.median(np.diff(z))) if z is not None and len(z) > 1 else 1.0
     power, f, k = spectrum_2d(y, step, dz)
     s = power.sum(axis=1) / n_z
     s_t = np.maximum(s[bins], 1e-300 + 1e-30 * s[bins].max())
-    floor, leverage = noise_floor(f[bins], s_t)
+    # the floor is fitted over the tested bins and up to FLOOR_EXTRA_LOW bins below them, so that
+    # the lowest tested bins are not at the end of the fitted range
+    fbins = np.arange(max(1, int(bins[0]) - floor_low), int(bins[-1]) + 1)
+    off = int(bins[0] - fbins[0])
+    s_f = np.maximum(s[fbins], 1e-300 + 1e-30 * s[bins].max())
+    background, leverage = noise_floor(f[fbins], s_f)
+    background, leverage = background[off:], leverage[off:]
     threshold = significance_threshold(leverage, alpha)
-    ratio = s_t / floor
+    ratio = s_t / background
+    # only local maxima of S count: power piled up towards the lowest bins (slow evolution) is a
+    # slope, not a peak
+    left = s[bins - 1]
+    right = s[np.minimum(bins + 1, s.size - 1)]
+    if peak == "local_max":
+        ratio = np.where((s[bins] >= left) & (s[bins] >= right), ratio, 0.0)
+    elif peak != "any":
+        raise ValueError(f"peak = {peak!r}; allowed: 'local_max', 'any'")
     best = int(np.argmax(ratio))
     strength = float(ratio[best])
     if strength < threshold:
-        return OscillationResult(False, None, strength, threshold, None, None, int(n_t), int(bins.size))
+        return OscillationResult(False, None, strength, threshold, None, None, int(n_t), int(bins.size), **meta)
     # fundamental: a significant bin near 1/3 or 1/2 of the peak frequency takes over
     peak = best
     for m in (3, 2):
@@ -274,10 +380,13 @@ def detect_oscillation(
     offset = _refine(log_s, j, int(bins[0]), int(bins[-1]))
     freq = (j + offset) / (n_t * step)  # cycles per revolution
     kk = float(abs(k[int(np.argmax(power[j]))]))
-    return OscillationResult(True, float(1.0 / freq), strength, threshold, float(freq), kk, int(n_t), int(bins.size))
+    return OscillationResult(True, float(1.0 / freq), strength, threshold, float(freq), kk, int(n_t),
+                             int(bins.size), **meta)
 
 
-def oscillation_from_dataset(ds, transient_fraction: float = 0.2, alpha: float = 0.01) -> OscillationResult:
+def oscillation_from_dataset(ds, transient_fraction: float = 0.2, alpha: float = 0.01, window=None,
+                             min_cycles: int = DEFAULT_MIN_CYCLES, detrend: str = "median",
+                             peak: str = "local_max", floor_low: int | None = None) -> OscillationResult:
     """``detect_oscillation`` on the cs(time, z) of a run Dataset (docs/schema.md)."""
     return detect_oscillation(
         ds["cs"].transpose("time", "z").values,
@@ -285,6 +394,11 @@ def oscillation_from_dataset(ds, transient_fraction: float = 0.2, alpha: float =
         ds["z"].values,
         transient_fraction=transient_fraction,
         alpha=alpha,
+        window=window,
+        min_cycles=min_cycles,
+        detrend=detrend,
+        peak=peak,
+        floor_low=floor_low,
     )
 
 

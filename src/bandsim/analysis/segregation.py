@@ -63,7 +63,7 @@ def range_weights(edges: np.ndarray, z_range=None) -> np.ndarray:
     return np.clip(overlap, 0.0, None) / np.diff(edges)
 
 
-def delta_seg(cs, z, drum_length: float, z_range=None):
+def delta_seg(cs, z, drum_length: float, z_range=None, normalise: str = "range"):
     """Segregation function Delta_seg (dimensionless) on the slice grid.
 
     Parameters
@@ -79,8 +79,12 @@ def delta_seg(cs, z, drum_length: float, z_range=None):
         Integrate only over this interval (partial functions). The mean concentration is the
         same as for the whole drum, cbar_s = N_s / l with N_s the total small-bead count at
         that time, but the integral is divided by the interval length (z_max - z_min) rather
-        than by l, so that a half made of pure bands covering half of it gives about 1 too.
-        With this normalisation Delta_seg = (Delta_left + Delta_right) / 2 exactly.
+        than by l (``normalise="range"``), so that a half made of pure bands covering half of
+        it gives about 1 too: then Delta_seg = (Delta_left + Delta_right) / 2 exactly.
+    normalise : "range" or "drum"
+        Divide the integral by the length of ``z_range`` ("range", the half-normalised partial
+        functions) or by the drum length l ("drum": the paper's literal "same definition",
+        keeping 1/l, so that Delta_left + Delta_right = Delta_seg).
 
     Returns
     -------
@@ -97,6 +101,10 @@ def delta_seg(cs, z, drum_length: float, z_range=None):
     range_length = float(np.sum(weights * width))
     if range_length <= 0:
         raise ValueError(f"z_range {z_range!r} does not overlap the drum [0, {drum_length}] m")
+    if normalise == "drum":
+        range_length = length
+    elif normalise != "range":
+        raise ValueError(f"normalise = {normalise!r}; allowed: 'range', 'drum'")
     n_small = cs.sum(axis=-1, keepdims=True)  # beads
     with np.errstate(invalid="ignore", divide="ignore"):
         cbar = n_small / length  # beads / m
@@ -106,12 +114,19 @@ def delta_seg(cs, z, drum_length: float, z_range=None):
     return float(out) if out.ndim == 0 else out
 
 
-def delta_seg_halves(cs, z, drum_length: float):
-    """Partial functions (Delta_left, Delta_right) over [0, l/2] and [l/2, l] (see delta_seg)."""
+def delta_seg_halves(cs, z, drum_length: float, convention: str = "halfnorm"):
+    """Partial functions (Delta_left, Delta_right) over [0, l/2] and [l/2, l] (see delta_seg).
+
+    convention "halfnorm": divided by l/2 (mean of the two = Delta_seg); "paper": the paper's
+    literal reading, divided by l (sum of the two = Delta_seg).
+    """
+    if convention not in ("halfnorm", "paper"):
+        raise ValueError(f"convention = {convention!r}; allowed: 'halfnorm', 'paper'")
+    norm = "drum" if convention == "paper" else "range"
     half = 0.5 * float(drum_length)
     return (
-        delta_seg(cs, z, drum_length, z_range=(0.0, half)),
-        delta_seg(cs, z, drum_length, z_range=(half, float(drum_length))),
+        delta_seg(cs, z, drum_length, z_range=(0.0, half), normalise=norm),
+        delta_seg(cs, z, drum_length, z_range=(half, float(drum_length)), normalise=norm),
     )
 
 
@@ -167,13 +182,17 @@ def delta_seg_mixed(n_small: int, n_slices: int, drum_length: float = 1.0, z_ran
 def delta_seg_series(ds) -> pd.DataFrame:
     """Delta_seg, Delta_left, Delta_right per sample of a run Dataset (docs/schema.md).
 
-    Returns a DataFrame with columns rotation (rev), time_s (s), delta_seg, delta_seg_left,
-    delta_seg_right (all three dimensionless).
+    Returns a DataFrame with columns rotation (rev), time_s (s), delta_seg,
+    delta_seg_left_paper, delta_seg_right_paper (the paper's literal partial functions, 1/l:
+    they add up to delta_seg), delta_seg_left_halfnorm, delta_seg_right_halfnorm (divided by
+    l/2: their mean is delta_seg) and delta_seg_left, delta_seg_right (the half-normalised
+    ones under their earlier names); all dimensionless.
     """
     cs = ds["cs"].transpose("time", "z").values
     z = ds["z"].values
     length = float(ds.attrs["drum_length"])
-    left, right = delta_seg_halves(cs, z, length)
+    left, right = delta_seg_halves(cs, z, length, "halfnorm")
+    left_p, right_p = delta_seg_halves(cs, z, length, "paper")
     return pd.DataFrame(
         {
             "rotation": np.asarray(ds["rotation"].values, dtype=float),
@@ -181,5 +200,9 @@ def delta_seg_series(ds) -> pd.DataFrame:
             "delta_seg": np.atleast_1d(delta_seg(cs, z, length)),
             "delta_seg_left": np.atleast_1d(left),
             "delta_seg_right": np.atleast_1d(right),
+            "delta_seg_left_paper": np.atleast_1d(left_p),
+            "delta_seg_right_paper": np.atleast_1d(right_p),
+            "delta_seg_left_halfnorm": np.atleast_1d(left),
+            "delta_seg_right_halfnorm": np.atleast_1d(right),
         }
     )

@@ -47,16 +47,22 @@ def phase_oscillation(df: pd.DataFrame) -> pd.DataFrame:
     return table.reset_index()
 
 
-def phase_bands(df: pd.DataFrame) -> pd.DataFrame:
+def phase_bands(df: pd.DataFrame, convention: str = "full") -> pd.DataFrame:
     """Band-count phase table, one row per (drum_length [m], contrast).
 
-    Columns: drum_length, contrast, n_seeds, n_runs, and n_s_bands_median / _min / _max and
-    n_l_bands_median / _min / _max over the runs (seeds).
+    ``convention`` "full" uses n_s_bands / n_l_bands (every band), "paper" uses n_s_bands_paper /
+    n_l_bands_paper (S-bands at the end caps left out, the paper's counts). Columns:
+    drum_length, contrast, n_seeds, n_runs, n_s_bands_median / _min / _max and n_l_bands_median
+    / _min / _max over the runs (seeds), and convention (which counts these are).
     """
-    _require(df, PHASE_KEYS + ["seed", "n_s_bands", "n_l_bands"])
+    if convention not in ("full", "paper"):
+        raise ValueError(f"convention = {convention!r}; allowed: 'full', 'paper'")
+    suffix = "_paper" if convention == "paper" else ""
+    cols = {"n_s_bands": f"n_s_bands{suffix}", "n_l_bands": f"n_l_bands{suffix}"}
+    _require(df, PHASE_KEYS + ["seed"] + list(cols.values()))
     d = df[PHASE_KEYS + ["seed"]].copy()
-    for col in ("n_s_bands", "n_l_bands"):
-        d[col] = pd.to_numeric(df[col], errors="coerce")
+    for col, src in cols.items():
+        d[col] = pd.to_numeric(df[src], errors="coerce")
     table = d.groupby(PHASE_KEYS, sort=True).agg(
         n_seeds=("seed", "nunique"),
         n_runs=("seed", "size"),
@@ -67,4 +73,6 @@ def phase_bands(df: pd.DataFrame) -> pd.DataFrame:
         n_l_bands_min=("n_l_bands", "min"),
         n_l_bands_max=("n_l_bands", "max"),
     )
-    return table.reset_index()
+    table = table.reset_index()
+    table["convention"] = convention
+    return table
