@@ -681,54 +681,15 @@ def test_halves_phase(antiphase, expected):
     assert result["halves_out_of_phase"] is antiphase
 
 
-# A constructed merging with known answers: 42 cm drum, 84 slices of 5 mm. At t0 = 40 rev,
-# seven bands of 6 cm, L0 S1 L2 S3 L4 S5 L6 (100 large grains per L-band, 200 small per S-band).
-# At t1 = 110 rev, five bands: L0' [0, 6], S1' [6, 14], L24' [14, 26], S5' [26, 36], L6' [36, 42] cm.
-# L-bands: L0 -> L0'; L2: 99 -> L24', 1 -> L0'; L4 -> L24'; L6 -> L6'.
-# S-bands: S1 -> S1'; S3: 60 -> S1', 140 -> S5' (it disappears, 30 % left, 70 % right); S5 -> S5'.
-MERGE_T0 = [(0, 6), (6, 12), (12, 18), (18, 24), (24, 30), (30, 36), (36, 42)]  # cm
-MERGE_T1 = [(0, 6), (6, 14), (14, 26), (26, 36), (36, 42)]
-
-
-def _merging_dataset():
-    rng = np.random.default_rng(31)
-    length = 0.42
-    species, start, end = [], [], []
-    for band, dest in ((0, [(0, 100)]), (2, [(2, 99), (0, 1)]), (4, [(2, 100)]), (6, [(4, 100)])):
-        for target, n in dest:
-            species += [1] * n
-            start += [band] * n
-            end += [target] * n
-    for band, dest in ((1, [(1, 200)]), (3, [(1, 60), (3, 140)]), (5, [(3, 200)])):
-        for target, n in dest:
-            species += [0] * n
-            start += [band] * n
-            end += [target] * n
-    species = np.array(species)
-
-    def positions(bands_cm, labels):
-        lo = np.array([bands_cm[k][0] for k in labels]) / 100 + 1e-3
-        hi = np.array([bands_cm[k][1] for k in labels]) / 100 - 1e-3
-        z = rng.uniform(lo, hi)
-        x, y = syn._disc(rng, z.size, syn.BED_RADIUS)
-        return np.column_stack([x, y, z])
-
-    snaps = np.stack([positions(MERGE_T0, start), positions(MERGE_T1, end)])
-    edges, _ = syn.slice_grid(length, 84)
-    counts = [syn.observe(*snap.T, species, edges, length)[:2] for snap in snaps]
-    cs = np.stack([counts[0][0], counts[0][0], counts[1][0], counts[1][0]])
-    cl = np.stack([counts[0][1], counts[0][1], counts[1][1], counts[1][1]])
-    ds = syn.make_dataset(cs, cl, np.array([0.0, 40.0, 110.0, 120.0]), drum_length=length,
-                          n_small=int((species == 0).sum()), n_large=int((species == 1).sum()))
-    return syn.add_snapshots(syn.to_v2(ds), [40.0, 110.0], snaps, species)
-
-
 @pytest.fixture(scope="module")
 def merging_run():
-    return _merging_dataset()
+    return syn.merging_snapshots()
 
 
 def test_merging_shares_constructed_case(merging_run):
+    """The constructed merging of tests/synthetic.py (merging_snapshots), answers known by
+    construction: L2 sends 99 of its 100 grains right and 1 left; S3 disappears, 30 % left and
+    70 % right."""
     res = merging_shares(merging_run, 40.0)
     assert (res["t0_rev"], res["t1_rev"]) == (40.0, 110.0)
     assert [b["species"] for b in res["bands_t0"]] == list("LSLSLSL")
@@ -742,7 +703,8 @@ def test_merging_shares_constructed_case(merging_run):
     fate = {f["band"]: f["fate"] for f in res["L"]["initial"]}
     assert fate[2] == {0: pytest.approx(0.01), 2: pytest.approx(0.99)}  # > 99 % to one side
     (gone_l,) = res["L"]["disappeared"]
-    assert gone_l["band"] == 2 and gone_l["to_right"] == pytest.approx(0.99) and gone_l["to_left"] == pytest.approx(0.01)
+    assert gone_l["band"] == 2
+    assert (gone_l["to_right"], gone_l["to_left"]) == (pytest.approx(0.99), pytest.approx(0.01))
     (gone_s,) = res["S"]["disappeared"]
     assert gone_s["band"] == 3 and (gone_s["to_left"], gone_s["to_right"]) == (pytest.approx(0.3), pytest.approx(0.7))
     assert gone_s["to_other_species"] == 0.0

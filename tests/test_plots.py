@@ -69,3 +69,44 @@ def test_phase_plot_with_missing_cell(runs_table, tmp_path):
     table = phase_oscillation(runs_table.iloc[3:])
     _check_png(plots.plot_phase_oscillation(table, tmp_path / "gap.png"))
     assert np.isfinite(table["fraction_oscillating"]).all()
+
+
+# ---- issue 11 figures -----------------------------------------------------------------------------
+from bandsim.analysis import band_tracks, radial_core_series  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def merging_run():
+    return syn.merging_snapshots()
+
+
+def test_plot_drum_side(merging_run, tmp_path):
+    """Every grain drawn to scale: the image of the first snapshot differs from the last one's."""
+    first = plots.plot_drum_side(merging_run, tmp_path / "side0.png", snapshot=0)
+    last = plots.plot_drum_side(merging_run, tmp_path / "side1.png", snapshot=110.0)
+    _check_png(first)
+    _check_png(last)
+    assert not np.array_equal(mpimg.imread(first), mpimg.imread(last))
+    with pytest.raises(ValueError, match="snapshot"):
+        plots.plot_drum_side(merging_run, tmp_path / "bad.png", snapshot=7)
+
+
+def test_plot_large_by_band(merging_run, tmp_path):
+    path = plots.plot_large_by_band(merging_run, tmp_path / "fig5a.png", t0=40.0)
+    _check_png(path)
+    image = mpimg.imread(path)[..., :3]
+    yellow = np.array([0xE6, 0xC2, 0x29]) / 255  # the first L-band's colour (Fig. 5a)
+    assert (np.abs(image - yellow).sum(axis=-1) < 0.05).sum() > 100
+
+
+def test_plot_band_tracks_and_radial_core(tmp_path):
+    tracks, _ = band_tracks(syn.oscillating_positions(period_rev=8.0, n_rev=60.0, seed=0))
+    _check_png(plots.plot_band_tracks(tracks, tmp_path / "tracks.png"))
+    ds = syn.particle_run([[0.0, 0.05, 0.15, 0.2]], s_first=False, core_fraction=0.3, core_radius_ratio=0.5,
+                          rotation=syn.rotations(10.0, 0.5), seed=1)
+    _check_png(plots.plot_radial_core(radial_core_series(ds), tmp_path / "core.png"), min_bytes=5_000)
+
+
+def test_plot_phase_bands_says_its_convention(runs_table, tmp_path):
+    df = runs_table.assign(n_s_bands_paper=runs_table["n_s_bands"] - 2, n_l_bands_paper=runs_table["n_l_bands"])
+    _check_png(plots.plot_phase_bands(phase_bands(df, convention="paper"), tmp_path / "paper.png"))

@@ -266,7 +266,8 @@ def plot_large_by_band(ds, path, t0: float, snapshots=None, title: str | None = 
     colours = np.array([colour_of.get(int(k), "black") for k in labels[large]], dtype=object)
     radius = 100.0 * ds["grain_radius"].values.astype(float)[large]
     length = float(ds.attrs["drum_length"])
-    fig = _figure(min(16.0, 3.0 + 30.0 * length), 2.4 * len(idx) + 0.8)
+    fig = _figure(min(16.0, 3.0 + 30.0 * length), 2.6 * len(idx) + 0.8)
+    fig.subplots_adjust(hspace=0.5)
     for row, i in enumerate(idx):
         ax = fig.add_subplot(len(idx), 1, row + 1)
         pos = 100.0 * ds["snapshot_position"].isel(snapshot=int(i)).transpose("grain", "xyz").values.astype(float)

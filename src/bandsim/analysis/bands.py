@@ -17,8 +17,9 @@ Band counting (``count_bands``; docs/analysis.md gives the rates behind each cho
   the largest T that a mixed bed of the same number of slices produces (Monte Carlo, cached).
   No significant run: the bed is "mixed" and no band is reported; a mixed bed is therefore
   called banded with probability ``level`` (default 0.01).
-* Otherwise interior runs that are not significant are merged with their neighbours (weakest
-  first); runs at the end caps are kept (they are the complement of a significant neighbour).
+* Otherwise the significant runs are anchors: every interior run holding no anchor is merged with
+  its neighbours (weakest first), a run holding an anchor is never merged away, and runs at the
+  end caps are kept (the complement of a significant neighbour).
 * Counts: ``n_s_bands``, ``n_l_bands`` count every band; the paper's convention
   (``n_s_bands_paper``, ``n_l_bands_paper``) leaves out S-bands touching an end cap, which the
   paper treats as wall layers (NOTES.md). The thin layer on each cap is measured apart, from the
@@ -187,8 +188,11 @@ def significant_runs(excess, var, min_width: int, critical: float):
     """The band procedure of the module docstring on an excess profile (beads per slice).
 
     ``excess`` = x - e (observed minus mixed-bed expectation), ``var`` the noise variance per
-    slice. Returns (runs [[is_s, n], ...], statistics T per run, banded: bool). When not banded
-    the runs are those after the min-width step (for diagnostics only).
+    slice. Returns (runs [[is_s, n], ...], statistics T per run, banded: bool). Banded when a
+    run after the min-width step reaches ``critical`` (these runs are the anchors). Then every
+    interior run holding no anchor is merged with its neighbours, weakest first; a run holding
+    an anchor is never merged, so a mixed bed is called banded with exactly the calibrated
+    probability. When not banded the runs are those after the min-width step (diagnostics).
     """
     excess = np.asarray(excess, dtype=float)
     var = np.asarray(var, dtype=float)
@@ -197,13 +201,17 @@ def significant_runs(excess, var, min_width: int, critical: float):
     stats = _run_stats(runs, excess, var)
     if len(runs) < 2 or max(stats) < critical:
         return runs, stats, False
+    anchored = [t >= critical for t in stats]
     while len(runs) > 2:
-        interior = [(stats[i], i) for i in range(1, len(runs) - 1) if stats[i] < critical]
-        if not interior:
+        free = [(stats[i], i) for i in range(1, len(runs) - 1) if not anchored[i]]
+        if not free:
             break
-        _merge(runs, min(interior)[1])
+        i = min(free)[1]
+        merged = anchored[i - 1] or anchored[i + 1]
+        _merge(runs, i)
+        anchored[i - 1 : i + 2] = [merged]
         stats = _run_stats(runs, excess, var)
-    return runs, stats, len(runs) > 1 and max(stats) >= critical
+    return runs, stats, True
 
 
 def _max_statistic(excess, var, min_width: int) -> float:

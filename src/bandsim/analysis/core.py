@@ -61,7 +61,8 @@ def core_index(cs, cl, r_s, r_l, mask) -> float:
 
 
 def _share(cs, cl, mask, rad_s, rad_l) -> float:
-    vs, vl = float(np.sum(np.asarray(cs, float)[mask])) * rad_s**3, float(np.sum(np.asarray(cl, float)[mask])) * rad_l**3
+    vs = float(np.sum(np.asarray(cs, float)[mask])) * rad_s**3
+    vl = float(np.sum(np.asarray(cl, float)[mask])) * rad_l**3
     return vs / (vs + vl) if vs + vl > 0 else float("nan")
 
 

@@ -28,13 +28,15 @@ rates behind every choice):
 6. Noise floor B(f): a robust (least-absolute-deviation, i.e. median) fit of log S against a
    polynomial in log f (degree 2 with >= 40 fitted bins, 1 with >= 16, else 0) over the tested
    bins and the two bins below them (so that the lowest tested bins are not at the end of the
-   fitted range, where the polynomial bends towards a peak): it estimates the median of the spectrum and follows a smooth red background (drift,
-   wandering bands) while ignoring narrow peaks.
-7. Strength = max over the candidates of S(f) / B(f) (dimensionless). The run oscillates when the strength reaches
-   the threshold K of ``significance_threshold``: the ratio with a family-wise false-alarm
-   probability alpha (default 0.01) over all tested bins, in the worst case for the noise, where
-   S(f) has two degrees of freedom (S / median ~ Exp(1) / ln 2, so P(S / median > K) = 2^-K),
-   including the scatter of the fitted floor (asymptotic variance of median regression).
+   fitted range, where the polynomial bends towards a peak): it estimates the median of the
+   spectrum and follows a smooth red background (drift, wandering bands) while ignoring narrow
+   peaks.
+7. Strength = max over the candidates of S(f) / B(f) (dimensionless). The run oscillates when
+   the strength reaches the threshold K of ``significance_threshold``: the ratio with a
+   family-wise false-alarm probability alpha (default 0.01) over all tested bins, in the worst
+   case for the noise, where S(f) has two degrees of freedom (S / median ~ Exp(1) / ln 2, so
+   P(S / median > K) = 2^-K), including the scatter of the fitted floor (asymptotic variance of
+   median regression).
 8. Period: 1 / f at the peak, refined by Gaussian (log-parabolic) interpolation over the three
    bins around it; if a significant bin sits at 1/2 or 1/3 of the peak frequency, the lowest one
    (the fundamental) gives the period.

@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .bands import count_bands, mixed_expectation
+from .caps import cap_layers
 from .oscillation import detect_oscillation
 
 __all__ = [
@@ -37,6 +38,7 @@ __all__ = [
     "min_detectable_amplitude",
     "false_band_rates",
     "band_count_accuracy",
+    "cap_layer_rates",
     "markdown_table",
     "all_tables",
 ]
@@ -405,16 +407,45 @@ def markdown_table(rows, columns, headers=None, formats=None) -> str:
     return "\n".join(out)
 
 
-def all_tables(quick: bool = False, seed: int = 1) -> str:
-    """Every table of docs/analysis.md as markdown (``quick``: 10x fewer trials, for a smoke test)."""
-    f = 0.1 if quick else 1.0
-    n = lambda k: max(5, int(round(k * f)))  # noqa: E731
-    t0 = time.perf_counter()
-    sizes = list(SIZES.values())
+def cap_layer_rates(n_contact=(20, 65, 175), fractions=None, n_samples: int = 50, hold: int = 5,
+                    n_trials: int = 500, seed: int = 6) -> list[dict]:
+    """Rows (n_contact, s_fraction, trials, S, L, mixed): calls of ``cap_layers`` on a cap whose
+    contact layer holds on average n_contact beads per sample, a fraction s_fraction of them
+    small (p = 8/9 is the mixed bed's), over n_samples final-state samples; each configuration
+    held for ``hold`` consecutive samples (correlation in time), counts binomial per configuration."""
+    import xarray as xr
+
+    p = 8.0 / 9.0
+    fractions = fractions or (p, 0.95, 1.0, 0.5, 0.0)
+    rows = []
+    gap = (np.arange(16) + 0.5) * R_SMALL / 4
+    for ni, n_c in enumerate(n_contact):
+        for fi, frac in enumerate(fractions):
+            calls = {"S": 0, "L": 0, "mixed": 0}
+            for rng in _streams([seed, ni, fi], n_trials):
+                n_conf = -(-n_samples // hold)
+                tot = rng.poisson(n_c, size=(n_conf, 2))
+                small = rng.binomial(tot, frac)
+                small = np.repeat(small, hold, axis=0)[:n_samples]
+                large = np.repeat(tot, hold, axis=0)[:n_samples] - small
+                cap_cs = np.zeros((n_samples, 2, 16), np.int32)
+                cap_cl = np.zeros((n_samples, 2, 16), np.int32)
+                cap_cs[:, :, 0], cap_cl[:, :, 0] = small, large
+                dims = ("time", "cap", "gap")
+                ds = xr.Dataset({"cap_cs": (dims, cap_cs), "cap_cl": (dims, cap_cl)},
+                                coords={"gap": ("gap", gap), "cap": ("cap", [0, 1])},
+                                attrs=dict(n_small=8000, n_large=1000, r_small=R_SMALL, r_large=2 * R_SMALL))
+                calls[cap_layers(ds)["cap_layer_left"]] += 1
+            rows.append(dict(n_contact=n_c, s_fraction=round(frac, 3), trials=n_trials, **{k: v / n_trials
+                                                                                         for k, v in calls.items()}))
+    return rows
+
+
+def _oscillation_tables(n, seed, say, t0) -> list[str]:
     parts = []
     # every criterion at the default study's size and the paper's; the one in use at all four
     fp = []
-    for size in sizes:
+    for size in SIZES.values():
         crit = list(CRITERIA) if size.name in ("default", "paper") else ["new"]
         fp += false_positive_rates([size], n_trials=n(200), seed=seed, criteria=crit)
     by = {}
@@ -429,6 +460,7 @@ def all_tables(quick: bool = False, seed: int = 1) -> str:
         for name, r in d.items():
             row[name] = f'{r["flagged"]} ({r["worst"]:.2f})'
         fp_rows.append(row)
+    say(f"false positives: {time.perf_counter() - t0:.0f} s")
     parts.append("False-positive oscillation: fields called oscillating, for the criterion in use (new), the "
                  "earlier one (old) and the steps between; in brackets the largest strength over the trials "
                  "in units of the threshold K (1 = called oscillating)\n\n"
@@ -448,6 +480,7 @@ def all_tables(quick: bool = False, seed: int = 1) -> str:
                     row[f"T = {p:g} rev"] = f'{100 * r["rate"]:.0f} % ({100 * r["period_ok"]:.0f} %)'
                 table.append(row)
         cols = ["kind", "A (mm)"] + [f"T = {p:g} rev" for p in periods]
+        say(f"detection rates, {size.name}: {time.perf_counter() - t0:.0f} s")
         parts.append(f"Detection rate, {size.label()} ({n(50)} trials per cell; in brackets: with the period "
                      f"within 10 %)\n\n" + markdown_table(table, cols))
     md = []
@@ -460,14 +493,21 @@ def all_tables(quick: bool = False, seed: int = 1) -> str:
                 r = min_detectable_amplitude(size, p, kind, n_trials=n(100), seed=seed + 2)
                 r["sampling"] = f"{size.step:g} rev"
                 md.append(r)
+    say(f"smallest amplitudes: {time.perf_counter() - t0:.0f} s")
     parts.append("Smallest edge amplitude detected in 95 % of trials (bisection, "
                  f"{n(100)} trials per step)\n\n"
                  + markdown_table(md, ["size", "sampling", "kind", "period_rev", "amplitude_mm", "rate_at"],
                                   ["size", "sampling", "kind", "period (rev)", "A_95 (mm)", "rate at A_95"],
                                   {"amplitude_mm": "{:.2f}", "rate_at": "{:.2f}"}))
+    return parts
+
+
+def _band_tables(n, seed, say, t0) -> list[str]:
+    parts = []
     fb = false_band_rates([SIZES["default"], SIZES["paper"], replace(SIZES["default"], name="default_10cm",
                                                                      n_small=1088, n_slices=20)],
-                          n_trials=n(1000), seed=seed + 3)
+                          n_trials=n(2000), seed=seed + 3)
+    say(f"false bands: {time.perf_counter() - t0:.0f} s")
     parts.append("False bands on mixed beds (any band reported; level 0.01)\n\n"
                  + markdown_table(fb, ["size", "noise", "trials", "false", "rate"], formats={"rate": "{:.3f}"}))
     acc = band_count_accuracy([SIZES["default"], SIZES["paper"]], n_trials=n(300), seed=seed + 4)
@@ -478,8 +518,32 @@ def all_tables(quick: bool = False, seed: int = 1) -> str:
                                   ["size", "contrast a", "radial core", "trials", "counts exact",
                                    "paper counts exact", "called mixed"],
                                   {"exact": "{:.3f}", "exact_paper": "{:.3f}", "mixed": "{:.3f}"}))
+    caps = cap_layer_rates(n_trials=n(500), seed=seed + 6)
+    say(f"cap layers: {time.perf_counter() - t0:.0f} s")
+    parts.append("Cap-layer calls (level 0.01 over both caps; one cap counted): contact layer of n_contact beads "
+                 "per sample on average, a fraction of them small (0.889 = the mixed bed), 50 final-state "
+                 "samples, each configuration held for 5 samples\n\n"
+                 + markdown_table(caps, ["n_contact", "s_fraction", "trials", "S", "L", "mixed"],
+                                  ["contact beads per sample", "S number fraction", "trials", "called S", "called L",
+                                   "called mixed"], {"S": "{:.3f}", "L": "{:.3f}", "mixed": "{:.3f}"}))
+    return parts
+
+
+def all_tables(quick: bool = False, seed: int = 1, progress=None, parts=("oscillation", "bands")) -> str:
+    """Every table of docs/analysis.md as markdown (``quick``: 10x fewer trials, for a smoke test).
+    ``progress``: a callable given one line per finished part (e.g. print to stderr). ``parts``:
+    "oscillation" (false positives, detection, smallest amplitude) and/or "bands"."""
+    f = 0.1 if quick else 1.0
+    n = lambda k: max(5, int(round(k * f)))  # noqa: E731
+    t0 = time.perf_counter()
+    say = progress or (lambda line: None)
+    tables = []
+    if "oscillation" in parts:
+        tables += _oscillation_tables(n, seed, say, t0)
+    if "bands" in parts:
+        tables += _band_tables(n, seed, say, t0)
     sizes_txt = "\n".join(f"- `{s.name}`: {s.label()}" for s in SIZES.values())
     head = (f"Sizes:\n{sizes_txt}\n\nNull fields:\n"
             + "\n".join(f"- {k}: {v}" for k, v in NULL_SCENARIOS.items()))
     tail = f"\n\n(generated by benchmarks/analysis_rates.py, seed {seed}, in {time.perf_counter() - t0:.0f} s)"
-    return head + "\n\n" + "\n\n".join(parts) + tail
+    return head + "\n\n" + "\n\n".join(tables) + tail
