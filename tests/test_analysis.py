@@ -510,8 +510,9 @@ def test_phase_bands_in_either_convention():
     df = pd.DataFrame(dict(drum_length=[0.4] * 2, contrast=[0.5] * 2, seed=[1, 2], n_s_bands=[3, 4],
                            n_l_bands=[2, 3], n_s_bands_paper=[1, 2], n_l_bands_paper=[2, 3]))
     full, paper = phase_bands(df), phase_bands(df, convention="paper")
-    assert full["n_s_bands_median"].iloc[0] == 3.5 and full["convention"].iloc[0] == "full"
-    assert paper["n_s_bands_median"].iloc[0] == 1.5 and paper["convention"].iloc[0] == "paper"
+    assert full["n_s_bands_median"].iloc[0] == 3.5 and full.attrs["convention"] == "full"
+    assert paper["n_s_bands_median"].iloc[0] == 1.5 and paper.attrs["convention"] == "paper"
+    assert "convention" not in full.columns  # phase_bands.csv keeps its columns
 
 
 # ---- partial Delta_seg ---------------------------------------------------------------------------

@@ -175,11 +175,14 @@ def plot_phase_oscillation(table, path, title: str | None = None) -> Path:
     return _save(fig, path)
 
 
-def plot_phase_bands(table, path, title: str | None = None) -> Path:
+def plot_phase_bands(table, path, title: str | None = None, convention: str | None = None) -> Path:
     """Heat maps of the median numbers of S-bands and of L-bands over (drum length, contrast);
     cells annotated with median [min-max] and the number of seeds. The title says which counting
-    convention the table holds (its ``convention`` column: "full" or "paper")."""
-    convention = str(table["convention"].iloc[0]) if "convention" in table.columns and len(table) else "full"
+    convention the table holds: ``convention`` ("full" or "paper"), else the table's
+    ``attrs["convention"]`` (set by ``phase_bands``), else "full"."""
+    convention = convention or table.attrs.get("convention", "full")
+    if convention not in ("full", "paper"):
+        raise ValueError(f"convention = {convention!r}; allowed: 'full', 'paper'")
     what = ("paper's convention: S-bands at the end caps not counted" if convention == "paper"
             else "every band counted, those at the end caps included")
     fig = _figure(12.0, 5.0)

@@ -53,7 +53,8 @@ def phase_bands(df: pd.DataFrame, convention: str = "full") -> pd.DataFrame:
     ``convention`` "full" uses n_s_bands / n_l_bands (every band), "paper" uses n_s_bands_paper /
     n_l_bands_paper (S-bands at the end caps left out, the paper's counts). Columns:
     drum_length, contrast, n_seeds, n_runs, n_s_bands_median / _min / _max and n_l_bands_median
-    / _min / _max over the runs (seeds), and convention (which counts these are).
+    / _min / _max over the runs (seeds). ``table.attrs["convention"]`` says which counts these are
+    (``plot_phase_bands`` puts it in the title).
     """
     if convention not in ("full", "paper"):
         raise ValueError(f"convention = {convention!r}; allowed: 'full', 'paper'")
@@ -74,5 +75,5 @@ def phase_bands(df: pd.DataFrame, convention: str = "full") -> pd.DataFrame:
         n_l_bands_max=("n_l_bands", "max"),
     )
     table = table.reset_index()
-    table["convention"] = convention
+    table.attrs["convention"] = convention  # not a column: phase_bands.csv keeps its columns
     return table
