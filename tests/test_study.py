@@ -341,13 +341,11 @@ def test_analysis_window_is_passed_to_the_analysis(monkeypatch):
         seen["window"] = window
         return {"delta_seg": 0.1}
 
-    monkeypatch.setattr(analysis, "analyze_dataset", analyze_dataset, raising=False)
+    monkeypatch.setattr(analysis, "analyze_dataset", analyze_dataset)
     m = study.analyze_dataset(object(), window=[10, 75])
     assert seen["window"] == (10, 75) and m["analysis_window"] == [10, 75]
-    monkeypatch.delattr(analysis, "analyze_dataset")
-    monkeypatch.setattr(analysis, "analyze", lambda ds: {"delta_seg": 0.2})
-    m = study.analyze_dataset(object(), window=[10, 75])
-    assert m["analysis_window_ignored"] is True and m["analysis_window"] == [10, 75]
+    m = study.analyze_dataset(object())
+    assert seen["window"] is None and m["analysis_window"] is None
 
 
 def test_summary_warns_when_engines_are_mixed(tmp_path, capsys):

@@ -87,7 +87,8 @@ def test_smoke_study_outputs(smoke):
         assert runs[col].between(0, 2).all(), col
     assert (runs["wall_time_s"] > 0).all() and (runs["particle_steps_per_s"] > 0).all()
     assert runs["oscillating"].isin([True, False]).all()
-    assert set(runs["wall_band_left"]) <= {"S", "L"} and set(runs["wall_band_right"]) <= {"S", "L"}
+    # a mixed bed (the tiny smoke runs) has no wall band: empty cells
+    assert set(runs["wall_band_left"].dropna()) <= {"S", "L"} and set(runs["wall_band_right"].dropna()) <= {"S", "L"}
 
     cells = len(sweep["drum_lengths"]) * len(sweep["contrasts"])
     osc = pd.read_csv(results / "summary" / "phase_oscillation.csv")
@@ -103,7 +104,9 @@ def test_smoke_study_outputs(smoke):
         assert METRIC_KEYS <= set(metrics), METRIC_KEYS - set(metrics)
         assert metrics["run_id"] == rid and metrics["sweep"] == st.runs[rid].swept()
         series = pd.read_csv(run_dir / "delta_seg.csv")
-        assert list(series.columns) == ["rotation", "time_s", "delta_seg", "delta_seg_left", "delta_seg_right"]
+        assert list(series.columns) == ["rotation", "time_s", "delta_seg", "delta_seg_left", "delta_seg_right",
+                                        "delta_seg_left_paper", "delta_seg_right_paper",
+                                        "delta_seg_left_halfnorm", "delta_seg_right_halfnorm"]
         assert len(series) == metrics["n_samples"]
         cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
         assert not set(study.RUNTIME_KEYS) & set(cfg) and RunConfig.from_dict(cfg).to_dict()["seed"] == st.runs[rid].seed

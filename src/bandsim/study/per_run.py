@@ -5,7 +5,6 @@ Reads the run file through bandsim.analysis (the schema only) and draws with ban
 
 from __future__ import annotations
 
-import inspect
 import json
 from pathlib import Path
 
@@ -21,19 +20,11 @@ def write_json(obj, path) -> None:
 
 
 def analyze_dataset(ds, window=None) -> dict:
-    """bandsim.analysis's metrics of one run; ``window`` = (first, last) revolution of the analysis
-    (None: the analysis defaults). Uses ``analysis.analyze_dataset(ds, window=...)`` where the
-    analysis provides it; an analysis without window support is told nothing and the window is
-    recorded as ignored in metrics["analysis_window_ignored"]."""
+    """bandsim.analysis's metrics of one run; ``window`` = (first, last) revolution of the
+    oscillation tests (None: the analysis defaults, either end may be None)."""
     from .. import analysis
 
-    fn = getattr(analysis, "analyze_dataset", None)
-    if fn is not None and "window" in inspect.signature(fn).parameters:
-        metrics = fn(ds, window=None if window is None else tuple(window))
-    else:
-        metrics = analysis.analyze(ds)
-        if window is not None:
-            metrics["analysis_window_ignored"] = True
+    metrics = analysis.analyze_dataset(ds, window=None if window is None else tuple(window))
     metrics["analysis_window"] = None if window is None else list(window)
     return metrics
 

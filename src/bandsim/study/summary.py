@@ -14,11 +14,16 @@ from pathlib import Path
 # runs.csv columns, in order (docs/study.md describes each); a sweep study adds its axes after them.
 RUNS_COLUMNS = [
     "run_id", "drum_length", "drum_length_cm", "contrast", "seed", "mu_ss", "mu_ll",
-    "n_small", "n_large", "n_grains", "rotations", "n_samples", "n_slices",
-    "delta_seg", "delta_seg_left", "delta_seg_right", "delta_seg_mixed", "delta_seg_ratio",
-    "n_s_bands", "n_l_bands", "wall_band_left", "wall_band_right", "band_min_width",
+    "n_small", "n_large", "n_grains", "rotations", "n_samples", "n_slices", "complete",
+    "delta_seg", "delta_seg_left", "delta_seg_right", "delta_seg_left_paper", "delta_seg_right_paper",
+    "delta_seg_mixed", "delta_seg_ratio",
+    "band_state", "n_s_bands", "n_l_bands", "n_s_bands_paper", "n_l_bands_paper",
+    "wall_band_left", "wall_band_right", "band_min_width",
+    "cap_layer_left", "cap_layer_right", "cap_s_share_left", "cap_s_share_right",
     "oscillating", "oscillation_period_rotations", "oscillation_strength", "oscillation_threshold",
-    "radial_segregation", "rotation_rate", "dt", "steps", "threads", "wall_time_s", "particle_steps_per_s",
+    "window_from_rev", "window_to_rev", "halves_phase_deg", "halves_correlation", "halves_out_of_phase",
+    "radial_segregation", "radial_core_l_bands",
+    "rotation_rate", "dt", "steps", "threads", "wall_time_s", "particle_steps_per_s",
     "engine_digest",
 ]
 DEFAULT_PHASE_AXES = ("drum_length", "contrast")
