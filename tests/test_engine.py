@@ -28,8 +28,7 @@ def _copy(cfg, s, **kw):
     blocks (perhaps another number of them) are assigned afresh at a list rebuild."""
     state = dict(s.state())
     c = System(cfg, s.pos, s.radius, s.species, **kw)
-    for k in ("block_start", "head_end"):
-        state[k] = getattr(c, k)
+    state["block_start"] = c.block_start
     state["need_rebuild"] = np.ones(1, dtype=np.int64)
     c.load_state(state)
     return c
@@ -56,7 +55,8 @@ def test_neighbour_list_holds_every_pair_within_cutoff(dense_bed):
 
 def test_blocks_give_the_forces_of_one_block(dense_bed):
     """Forces and torques of one step with 1 block and with the grid's blocks (contacts across
-    block boundaries, heads kicked late) agree to rounding: relative 1e-12 of the largest."""
+    block boundaries, added by the block before in the other colour) agree to rounding:
+    relative 1e-12 of the largest."""
     cfg, s = dense_bed
     one = _copy(cfg, s, blocks=1)
     many = _copy(cfg, s)
@@ -64,8 +64,10 @@ def test_blocks_give_the_forces_of_one_block(dense_bed):
     one.run(1)
     many.run(1)
     np.testing.assert_array_equal(one.grain_id, many.grain_id)
-    heads = sum(many.head_end[b] - many.block_start[b] for b in range(many.n_blocks))
-    assert heads > 100  # many grains sit in block heads: the inbox path is exercised
+    # many contacts cross a block boundary: the path between colours is exercised
+    crossing = sum(int(np.sum(many.nbr[many.row_start[lo]:many.row_start[hi]] >= hi))
+                   for lo, hi in zip(many.block_start[:-1], many.block_start[1:]))
+    assert crossing > 100
     for a, b in ((one.force, many.force), (one.torque, many.torque)):
         scale = np.abs(a).max()
         assert np.abs(a - b).max() <= 1e-12 * scale

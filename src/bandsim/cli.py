@@ -72,6 +72,15 @@ def cmd_bench(args) -> int:
     from .runner import check_threads
 
     check_threads(cfg.threads)
+    if args.profile:
+        from .bench import format_profile, profile
+
+        res = profile(cfg, args.steps)
+        if args.json:
+            _print_json(res)
+        else:
+            print(format_profile(res))
+        return 0
     res = bench(cfg, args.steps)
     if args.json:
         _print_json(res)
@@ -184,6 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--steps", type=int, default=2000)
     b.add_argument("--threads", type=int, default=None)
     b.add_argument("--dt-fraction", type=float, default=None)
+    b.add_argument("--profile", action="store_true",
+                   help="time each part of a step (pairs, friction, walls, kick-drift, rebuild, sampling)")
     b.add_argument("--config", help="time this run config instead")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)

@@ -69,9 +69,9 @@ class System:
     # Every array the next step reads; everything else is a work array (WORK_ARRAYS), refilled
     # before it is read. A checkpoint holds exactly state().
     STATE_ARRAYS = ("xr", "kin", "species", "grain_id", "near_wall", "ft_wall", "row_start", "nbr",
-                    "ft_pair", "block_start", "head_end", "need_rebuild")
+                    "ft_pair", "block_start", "need_rebuild")
     STATE_SCALARS = ("time", "steps", "worst_overlap", "omega_drum")
-    WORK_ARRAYS = ("rings", "inboxes", "xr2", "kin2", "ft_wall2", "small_tmp", "id_tmp", "cells",
+    WORK_ARRAYS = ("acc", "xr2", "kin2", "ft_wall2", "small_tmp", "id_tmp", "cells",
                    "cell_start", "cursor", "order", "row_tmp", "old_row_start", "old_nbr", "old_ft",
                    "block_out", "status", "sizes", "pair_const", "grain_const", "grid_lo", "ncell",
                    "cell_size")
@@ -100,6 +100,7 @@ class System:
         self.time = 0.0
         self.steps = 0
         self.worst_overlap = 0.0
+        self.rebuilds = 0  # neighbour-list builds so far (a work counter, not state)
 
         self.xr = np.zeros((n, 4))
         self.xr[:, :3] = np.asarray(pos, dtype=np.float64).reshape(n, 3)
@@ -118,6 +119,7 @@ class System:
         self.grain_id = np.arange(n, dtype=np.int64)
         self.near_wall = np.zeros(n, dtype=np.int8)
         self.ft_wall = np.zeros((n, 6))  # friction memory: cylinder (0:3), cap (3:6)
+        self.acc = np.zeros((n, 8))  # per step: force (0:3), torque (3:6), contacts (6)
         self.xr2 = np.zeros_like(self.xr)
         self.kin2 = np.zeros_like(self.kin)
         self.ft_wall2 = np.zeros_like(self.ft_wall)
@@ -131,13 +133,11 @@ class System:
         nblocks = _nb.block_count(self.ncell) if blocks is None else int(blocks)
         self.block_start = np.zeros(nblocks + 1, dtype=np.int64)
         self.block_start[-1] = n
-        self.head_end = np.zeros(nblocks, dtype=np.int64)
         self.block_out = np.zeros((nblocks, 4))
         self.need_rebuild = np.ones(1, dtype=np.int64)
         self.status = np.zeros(5, dtype=np.int64)
-        self.sizes = np.zeros(4, dtype=np.int64)
+        self.sizes = np.zeros(2, dtype=np.int64)
         self._alloc_lists(capacity=8 * n + 64)
-        self._alloc_accumulators(ring=1024, inbox=1024)
 
     @classmethod
     def from_config(cls, cfg: RunConfig, pos, radius, species, **overrides) -> "System":
@@ -183,14 +183,6 @@ class System:
         self.old_row_start = np.zeros_like(self.row_start)
         self.old_nbr = np.zeros_like(self.nbr)
         self.old_ft = np.zeros_like(self.ft_pair)
-
-    def _alloc_accumulators(self, ring, inbox):
-        """Per block: a ring of force (0:3), torque (3:6), contact count (6) accumulators for the
-        grains ahead of the row being computed (``ring`` slots, a power of two), and an inbox for
-        what the block before adds to its head (kernels/step.py)."""
-        ring = 1 << max(0, int(ring - 1).bit_length())
-        self.rings = np.zeros((self.n_blocks, ring, 8))
-        self.inboxes = np.zeros((self.n_blocks, max(1, inbox), 8))
 
     @property
     def n(self) -> int:
@@ -279,16 +271,17 @@ class System:
         while left > 0:
             omega_cap = self.omega_drum if self.caps_rotate else 0.0
             ov = _step.advance(
-                left, self.xr, self.kin, self.rings, self.inboxes, self.species, self.grain_id, self.near_wall,
+                left, self.xr, self.kin, self.acc, self.species, self.grain_id, self.near_wall,
                 self.ft_wall, self.xr2, self.kin2, self.ft_wall2, self.small_tmp, self.id_tmp,
                 self.cells, self.cell_start, self.cursor, self.order, self.row_tmp, self.row_start, self.nbr,
                 self.ft_pair, self.old_row_start, self.old_nbr, self.old_ft, self.block_start,
-                self.head_end, self.pair_const, self.grain_const, self.grid_lo, self.cell_size,
+                self.pair_const, self.grain_const, self.grid_lo, self.cell_size,
                 self.ncell, self.skin, self.gamma_t, self.dt, *self.gravity, self.drum_radius,
                 self.drum_length, self.omega_drum, omega_cap, self.friction_law, self.max_overlap,
                 self.block_out, self.need_rebuild, self.status, self.sizes,
             )
             self.worst_overlap = max(self.worst_overlap, ov)
+            self.rebuilds += int(self.status[4])
             if self.status[3] % 2:  # the kernels swapped the grain buffers
                 self.xr, self.xr2 = self.xr2, self.xr
                 self.kin, self.kin2 = self.kin2, self.kin
@@ -306,13 +299,10 @@ class System:
             if code == _step.ERR_BUFFERS:
                 # rare (buffers widen a few times per run at most, mostly at the first build) and
                 # deterministic; the pair friction memory restarts from zero
-                slots, widest, ring, head = (int(v) for v in self.sizes)
+                slots, widest = (int(v) for v in self.sizes)
                 if widest > self.row_tmp.shape[1]:
                     self.row_tmp = np.zeros((self.n, widest + 8), dtype=np.int32)
                 self._alloc_lists(max(self.nbr.size, int(slots * 1.2) + 64))
-                if ring > self.rings.shape[1] or head > self.inboxes.shape[1]:
-                    self._alloc_accumulators(max(ring, self.rings.shape[1]),
-                                             max(int(head * 1.2), self.inboxes.shape[1]))
                 continue
             self._raise(code, info)
 

@@ -30,6 +30,7 @@ from numba import njit
 
 FRICTION_IMPLICIT = 0
 FRICTION_EXPLICIT = 1
+FRICTION_NONE = 2  # no tangential force: only for timing the friction solve (bench --profile)
 
 # Numba's default error model checks every float division for zero (Python semantics), which
 # costs a branch per division; "numpy" gives IEEE results (inf/NaN), caught by the NaN check.
@@ -59,6 +60,8 @@ def tangential_force(nx, ny, nz, ux, uy, uz, ox, oy, oz, fn, mu, gamma_t, gamma_
     end of the kick, for the explicit law that of the half-step velocities; o: last step's
     friction force (N); d_scale: the mobility bound D (1/kg); gamma_t_dt = gamma_t dt (kg).
     Tangential parts are taken here, so u and o may have normal components."""
+    if law == FRICTION_NONE:
+        return 0.0, 0.0, 0.0
     un = ux * nx + uy * ny + uz * nz
     if law == FRICTION_EXPLICIT:
         fx = -gamma_t * (ux - un * nx)
@@ -73,11 +76,11 @@ def tangential_force(nx, ny, nz, ux, uy, uz, ox, oy, oz, fn, mu, gamma_t, gamma_
         fx = ox - (ox + gamma_t * (ux - un * nx)) * w
         fy = oy - (oy + gamma_t * (uy - un * ny)) * w
         fz = oz - (oz + gamma_t * (uz - un * nz)) * w
-    f2 = fx * fx + fy * fy + fz * fz
+    # Coulomb: slide at the cap mu F_n. Branch-free (scale 1 below the cap): whether a contact
+    # slides changes unpredictably from one contact to the next, and a mispredicted branch cost
+    # more than the square root and division done every time. f2 = 0 gives scale 1 (or 0 when
+    # the cap is 0), never NaN.
+    f = math.sqrt(fx * fx + fy * fy + fz * fz)
     cap = mu * fn
-    if f2 > cap * cap:  # Coulomb: slide at the cap (cap = 0: no force)
-        scale = cap / math.sqrt(f2)
-        fx *= scale
-        fy *= scale
-        fz *= scale
-    return fx, fy, fz
+    scale = cap / max(f, cap, 1e-300)
+    return fx * scale, fy * scale, fz * scale

@@ -161,11 +161,15 @@ def remap_pair_memory(order, row_start, nbr, ft, old_row_start, old_nbr, old_ft)
 
 
 def block_count(ncell) -> int:
-    """Fixed number of parallel blocks for a grid: one per four z layers (four cutoffs), at most
-    16, even when above one (the two colours of step.py then carry equal work). Depends on the
-    grid alone, never on the thread count."""
-    nb = max(1, min(16, (int(ncell[2]) - REACH) // (4 * REACH)))
-    return nb - nb % 2 if nb > 1 else 1
+    """Fixed number of parallel blocks for a grid: the largest power of two up to 16 that leaves
+    each block two z layers or more (a power of two, so that each colour's blocks, half of them,
+    divide evenly among 1, 2, 4 or 8 threads). Depends on the grid alone, never on the thread
+    count."""
+    layers = int(ncell[2]) - REACH  # the last REACH layers are padding
+    nb = 1
+    while nb < 16 and 2 * nb * 2 * REACH <= layers:
+        nb *= 2
+    return nb
 
 
 @njit(**JIT)
@@ -189,29 +193,13 @@ def assign_blocks(cell_start, ncell, block_start):
 
 
 @njit(**JIT)
-def block_halos(block_start, row_start, nbr, defer_end):
-    """defer_end[b]: grains lo_b .. defer_end[b] - 1 of block b are read by rows of block b - 1
-    (its head). Returns ERR_BLOCKS if a row refers beyond the next block, else OK."""
+def check_block_reach(block_start, row_start, nbr):
+    """ERR_BLOCKS if a row refers beyond the next block (whole-layer blocks at least REACH deep
+    rule that out), else OK."""
     nb = block_start.size - 1
-    defer_end[0] = block_start[0]
-    status = OK
     for b in range(nb):
-        far = block_start[b]
+        limit = block_start[min(b + 2, nb)]
         for s in range(row_start[block_start[b]], row_start[block_start[b + 1]]):
-            far = max(far, nbr[s] + 1)
-        if b + 1 < nb:
-            defer_end[b + 1] = min(max(far, block_start[b + 1]), block_start[b + 2])
-        limit = block_start[b + 2] if b + 2 <= nb else block_start[nb]
-        if far > limit:
-            status = ERR_BLOCKS
-    return status
-
-
-@njit(**JIT)
-def widest_reach(row_start, nbr):
-    """Largest j - i over the list: how far ahead of a row its contributions land."""
-    far = 0
-    for i in range(row_start.size - 1):
-        for s in range(row_start[i], row_start[i + 1]):
-            far = max(far, nbr[s] - i)
-    return far
+            if nbr[s] >= limit:
+                return ERR_BLOCKS
+    return OK

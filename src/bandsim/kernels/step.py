@@ -1,19 +1,16 @@
-"""One time step in one pass over the grains, composed from the contact law, the walls, the half
-list and the integrator; and ``advance``, the loop of steps with its list rebuilds and checks.
+"""One time step in two passes over the grains, composed from the contact law, the walls, the
+half list and the integrator; and ``advance``, the loop of steps with its list rebuilds and checks.
 
-For grain i in memory order: its pair contacts with the grains j > i of its row (the force on j
-is added to j's accumulator), then its wall contacts, gravity, and the kick-drift. Nothing after
-row i reads grain i (a later row only meets grains beyond itself), and every force on i is in by
-then, so i can be kicked at once: one pass reads and writes each grain once. Since a row reaches
-only a few hundred grains ahead, the accumulators live in a small ring per block (slot j mod W),
-which stays in cache, instead of an array over all grains streamed through memory each step.
+Pass one (``contacts``): for every grain i in memory order, its pair contacts with the grains
+j > i of its row (the reaction on j is added to j's accumulator) and its wall contacts.
+Pass two (``kick_all``): gravity and the kick-drift of every grain from its accumulator.
+(Doing both in one pass per grain, possible since no later row reads grain i, measured 9 %
+slower here: the one large loop body compiles worse than two small ones.)
 
 Parallel work runs on fixed blocks of whole z layers (neighbours.block_count), in two colours:
 first the even blocks, then the odd ones. A block's rows reach into its own grains and the head
-of the next block only, so two blocks of one colour never touch the same grain. The head of an
-even block (its halo, read by the odd block before it) is kicked last, by that odd block. The
-order of every sum is fixed by the blocks, not by the threads: the same bits for any thread count.
-What a block adds to the head of the next one goes into that block's inbox.
+of the next block only, so two blocks of one colour never touch the same accumulator. The order
+of every sum is fixed by the blocks, not by the threads: the same bits for any thread count.
 
 Tables: ``pair_const[t, c]`` with t = 2 s_i + s_j for grain pairs (S = 0, L = 1), 4 + s for the
 cylinder, 6 + s for the caps; c: K (N/m), GAMMA (kg/s), MU, INV_RMIN (1/m, over the smaller
@@ -35,7 +32,7 @@ INV_MASS, INV_INERTIA, MASS = 0, 1, 2
 CYLINDER_ROW, CAP_ROW = 4, 6
 
 OK = 0
-ERR_BUFFERS = 1  # a list, ring or inbox buffer is too small: widen and rebuild
+ERR_BUFFERS = 1  # a list buffer is too small: widen and rebuild
 ERR_OVERLAP = 2
 ERR_NAN = 3
 ERR_ESCAPED = 4
@@ -58,13 +55,9 @@ def _subtract(acc, k, fx, fy, fz, tx, ty, tz):
 
 
 @njit(inline="always", **JIT)
-def _grain(i, xr, kin, ring, mask, hi, inbox_next, species, near_wall, ft_wall, row_start, nbr,
-           ft_pair, pair_const, grain_const, gamma_t, dt, gx, gy, gz, drum_radius, drum_length,
-           omega_drum, omega_cap, law, out):
-    """Forces of row i (pairs with j > i, added to j's ring slot j & mask, or for j >= hi, the
-    block's end, to the next block's inbox at j - hi) and of i's walls, plus gravity and what
-    rows before i put into its ring slot (then cleared). Returns the total force, torque and
-    contact count on i; the worst overlap goes into out[WORST_OVERLAP], out[WORST_GRAIN]."""
+def _pairs(i, xr, kin, acc, species, row_start, nbr, ft_pair, pair_const, gamma_t, dt, law, out):
+    """Forces of row i's pair contacts (with j > i): the reaction on j goes to acc[j]. Returns
+    the force, torque and contact count on i; the worst overlap goes into out."""
     # the explicit law reads the half-step velocities, the implicit solve the predictors
     vo = VEL if law == FRICTION_EXPLICIT else VSTAR
     wo = SPIN if law == FRICTION_EXPLICIT else WSTAR
@@ -75,12 +68,7 @@ def _grain(i, xr, kin, ring, mask, hi, inbox_next, species, near_wall, ft_wall, 
     wxi, wyi, wzi = ri * kin[i, wo], ri * kin[i, wo + 1], ri * kin[i, wo + 2]
     di = kin[i, MOBILITY]
     si = species[i]
-    slot = i & mask
-    fx, fy, fz = ring[slot, 0], ring[slot, 1], ring[slot, 2]
-    tx, ty, tz = ring[slot, 3], ring[slot, 4], ring[slot, 5]
-    nc = ring[slot, 6]
-    for c in range(7):
-        ring[slot, c] = 0.0
+    fx = fy = fz = tx = ty = tz = nc = 0.0
     worst = out[WORST_OVERLAP]
     for s in range(row_start[i], row_start[i + 1]):
         j = nbr[s]
@@ -135,51 +123,78 @@ def _grain(i, xr, kin, ring, mask, hi, inbox_next, species, near_wall, ft_wall, 
         tx -= ri * cx
         ty -= ri * cy
         tz -= ri * cz
-        if j < hi:
-            _subtract(ring, j & mask, Fx, Fy, Fz, rj * cx, rj * cy, rj * cz)
-        else:
-            _subtract(inbox_next, j - hi, Fx, Fy, Fz, rj * cx, rj * cy, rj * cz)
-    if near_wall[i]:
-        for wall in range(2):
-            if wall == 0:
-                delta, nx, ny, nz, wvx, wvy = cylinder_contact(xi, yi, ri, drum_radius, omega_drum)
-                t = CYLINDER_ROW + si
-            else:
-                delta, nz, wvx, wvy = cap_contact(xi, yi, zi, ri, drum_length, omega_cap)
-                nx = 0.0
-                ny = 0.0
-                t = CAP_ROW + si
-            if delta <= 0.0:
-                ft_wall[i, 3 * wall] = 0.0
-                ft_wall[i, 3 * wall + 1] = 0.0
-                ft_wall[i, 3 * wall + 2] = 0.0
-                continue
-            fn = normal_force(delta, vxi * nx + vyi * ny + vzi * nz, pair_const[t, K],
-                              pair_const[t, GAMMA])
-            nc += 1.0
-            ov = delta * pair_const[t, INV_RMIN]
-            if ov > worst:
-                worst = ov
-                out[WORST_GRAIN] = i
-            # grain surface velocity v_i - R_i w_i x n, minus the wall's
-            ux = pxi - (wyi * nz - wzi * ny) - wvx
-            uy = pyi - (wzi * nx - wxi * nz) - wvy
-            uz = pzi - (wxi * ny - wyi * nx)
-            Fx, Fy, Fz = tangential_force(nx, ny, nz, ux, uy, uz, ft_wall[i, 3 * wall],
-                                          ft_wall[i, 3 * wall + 1], ft_wall[i, 3 * wall + 2], fn,
-                                          pair_const[t, MU], gamma_t, gamma_t_dt, di, law)
-            ft_wall[i, 3 * wall] = Fx
-            ft_wall[i, 3 * wall + 1] = Fy
-            ft_wall[i, 3 * wall + 2] = Fz
-            tx -= ri * (ny * Fz - nz * Fy)
-            ty -= ri * (nz * Fx - nx * Fz)
-            tz -= ri * (nx * Fy - ny * Fx)
-            fx += Fx + fn * nx
-            fy += Fy + fn * ny
-            fz += Fz + fn * nz
-    m = grain_const[si, MASS]
+        _subtract(acc, j, Fx, Fy, Fz, rj * cx, rj * cy, rj * cz)
     out[WORST_OVERLAP] = worst
-    return fx + m * gx, fy + m * gy, fz + m * gz, tx, ty, tz, nc
+    return fx, fy, fz, tx, ty, tz, nc
+
+
+@njit(inline="always", **JIT)
+def _walls(i, xr, kin, species, ft_wall, pair_const, gamma_t, dt, drum_radius, drum_length,
+           omega_drum, omega_cap, law, out):
+    """Forces of grain i's contacts with the cylinder and the nearer cap (their friction memory
+    in ft_wall[i]). Returns the force, torque and contact count on i; the worst overlap goes
+    into out."""
+    vo = VEL if law == FRICTION_EXPLICIT else VSTAR
+    wo = SPIN if law == FRICTION_EXPLICIT else WSTAR
+    gamma_t_dt = gamma_t * dt
+    xi, yi, zi, ri = xr[i, 0], xr[i, 1], xr[i, 2], xr[i, 3]
+    vxi, vyi, vzi = kin[i, VEL], kin[i, VEL + 1], kin[i, VEL + 2]
+    pxi, pyi, pzi = kin[i, vo], kin[i, vo + 1], kin[i, vo + 2]
+    wxi, wyi, wzi = ri * kin[i, wo], ri * kin[i, wo + 1], ri * kin[i, wo + 2]
+    di = kin[i, MOBILITY]
+    si = species[i]
+    fx = fy = fz = tx = ty = tz = nc = 0.0
+    worst = out[WORST_OVERLAP]
+    for wall in range(2):
+        if wall == 0:
+            delta, nx, ny, nz, wvx, wvy = cylinder_contact(xi, yi, ri, drum_radius, omega_drum)
+            t = CYLINDER_ROW + si
+        else:
+            delta, nz, wvx, wvy = cap_contact(xi, yi, zi, ri, drum_length, omega_cap)
+            nx = 0.0
+            ny = 0.0
+            t = CAP_ROW + si
+        if delta <= 0.0:
+            ft_wall[i, 3 * wall] = 0.0
+            ft_wall[i, 3 * wall + 1] = 0.0
+            ft_wall[i, 3 * wall + 2] = 0.0
+            continue
+        fn = normal_force(delta, vxi * nx + vyi * ny + vzi * nz, pair_const[t, K],
+                          pair_const[t, GAMMA])
+        nc += 1.0
+        ov = delta * pair_const[t, INV_RMIN]
+        if ov > worst:
+            worst = ov
+            out[WORST_GRAIN] = i
+        # grain surface velocity v_i - R_i w_i x n, minus the wall's
+        ux = pxi - (wyi * nz - wzi * ny) - wvx
+        uy = pyi - (wzi * nx - wxi * nz) - wvy
+        uz = pzi - (wxi * ny - wyi * nx)
+        Fx, Fy, Fz = tangential_force(nx, ny, nz, ux, uy, uz, ft_wall[i, 3 * wall],
+                                      ft_wall[i, 3 * wall + 1], ft_wall[i, 3 * wall + 2], fn,
+                                      pair_const[t, MU], gamma_t, gamma_t_dt, di, law)
+        ft_wall[i, 3 * wall] = Fx
+        ft_wall[i, 3 * wall + 1] = Fy
+        ft_wall[i, 3 * wall + 2] = Fz
+        tx -= ri * (ny * Fz - nz * Fy)
+        ty -= ri * (nz * Fx - nx * Fz)
+        tz -= ri * (nx * Fy - ny * Fx)
+        fx += Fx + fn * nx
+        fy += Fy + fn * ny
+        fz += Fz + fn * nz
+    out[WORST_OVERLAP] = worst
+    return fx, fy, fz, tx, ty, tz, nc
+
+
+@njit(inline="always", **JIT)
+def _add(acc, i, fx, fy, fz, tx, ty, tz, nc):
+    acc[i, 0] += fx
+    acc[i, 1] += fy
+    acc[i, 2] += fz
+    acc[i, 3] += tx
+    acc[i, 4] += ty
+    acc[i, 5] += tz
+    acc[i, 6] += nc
 
 
 @njit(inline="always", **JIT)
@@ -195,65 +210,48 @@ def _kick(i, xr, kin, species, grain_const, dt, drum_radius, drum_length, fx, fy
         out[BAD_GRAIN] = i
 
 
-@njit(inline="always", **JIT)
-def _kick_from_inbox(i, k, inbox, xr, kin, species, grain_const, dt, drum_radius, drum_length, out):
-    """Kick grain i with the sums in inbox[k], then clear them."""
-    _kick(i, xr, kin, species, grain_const, dt, drum_radius, drum_length, inbox[k, 0],
-          inbox[k, 1], inbox[k, 2], inbox[k, 3], inbox[k, 4], inbox[k, 5], inbox[k, 6], out)
-    for c in range(7):
-        inbox[k, c] = 0.0
-
-
 @njit(parallel=True, **JIT)
-def step(xr, kin, rings, inboxes, species, near_wall, ft_wall, row_start, nbr, ft_pair,
-         block_start, head_end, pair_const, grain_const, gamma_t, dt, gx, gy, gz, drum_radius,
-         drum_length, omega_drum, omega_cap, law, block_out):
-    """One time step for every grain (module doc). rings[b] (W x 8, W a power of two larger than
-    any j - i of the list) and inboxes[b] (rows for the head lo_b .. head_end[b] - 1 of block b)
-    are zero between steps. block_out[b] gets the block's worst overlap ratio and its grain,
-    the first grain found outside the drum (-1: none) and the largest squared displacement
-    since the list build."""
+def contacts(xr, kin, acc, species, near_wall, ft_wall, row_start, nbr, ft_pair, block_start,
+             pair_const, gamma_t, dt, drum_radius, drum_length, omega_drum, omega_cap, law,
+             block_out):
+    """Pass one: every pair and wall contact's force, torque and count into acc (zero before).
+    block_out[b] gets the block's worst overlap ratio and its grain."""
     nblocks = block_start.size - 1
-    mask = rings.shape[1] - 1
     for b in range(nblocks):
         block_out[b, WORST_OVERLAP] = 0.0
         block_out[b, WORST_GRAIN] = -1.0
-        block_out[b, BAD_GRAIN] = -1.0
-        block_out[b, MAX_DISP2] = 0.0
     for colour in range(2):
         for h in prange((nblocks + 1 - colour) // 2):
             b = 2 * h + colour
             out = block_out[b]
-            ring = rings[b]
-            inbox = inboxes[b]
-            lo = block_start[b]
-            hi = block_start[b + 1]
-            inbox_next = inboxes[b + 1] if b + 1 < nblocks else inbox
-            for i in range(lo, hi):
-                fx, fy, fz, tx, ty, tz, nc = _grain(
-                    i, xr, kin, ring, mask, hi, inbox_next, species, near_wall, ft_wall,
-                    row_start, nbr, ft_pair, pair_const, grain_const, gamma_t, dt, gx, gy, gz,
-                    drum_radius, drum_length, omega_drum, omega_cap, law, out)
-                if i < head_end[b]:
-                    k = i - lo
-                    inbox[k, 0] += fx
-                    inbox[k, 1] += fy
-                    inbox[k, 2] += fz
-                    inbox[k, 3] += tx
-                    inbox[k, 4] += ty
-                    inbox[k, 5] += tz
-                    inbox[k, 6] += nc
-                    if colour == 1:  # the block before has added its part: kick now
-                        _kick_from_inbox(i, k, inbox, xr, kin, species, grain_const, dt,
-                                         drum_radius, drum_length, out)
-                    # an even block's head waits for the odd block before it (below)
-                else:
-                    _kick(i, xr, kin, species, grain_const, dt, drum_radius, drum_length,
-                          fx, fy, fz, tx, ty, tz, nc, out)
-            if colour == 1 and b + 1 < nblocks:
-                for i in range(hi, head_end[b + 1]):
-                    _kick_from_inbox(i, i - hi, inbox_next, xr, kin, species, grain_const, dt,
-                                     drum_radius, drum_length, out)
+            for i in range(block_start[b], block_start[b + 1]):
+                fx, fy, fz, tx, ty, tz, nc = _pairs(i, xr, kin, acc, species, row_start, nbr,
+                                                    ft_pair, pair_const, gamma_t, dt, law, out)
+                _add(acc, i, fx, fy, fz, tx, ty, tz, nc)
+                if near_wall[i]:
+                    fx, fy, fz, tx, ty, tz, nc = _walls(i, xr, kin, species, ft_wall, pair_const,
+                                                        gamma_t, dt, drum_radius, drum_length,
+                                                        omega_drum, omega_cap, law, out)
+                    _add(acc, i, fx, fy, fz, tx, ty, tz, nc)
+
+
+@njit(parallel=True, **JIT)
+def kick_all(xr, kin, acc, species, block_start, grain_const, dt, gx, gy, gz, drum_radius,
+             drum_length, block_out):
+    """Pass two: gravity and the kick-drift of every grain, its accumulator cleared after.
+    block_out[b] gets the first grain of block b found outside the drum (-1: none) and the
+    largest squared displacement since the list build."""
+    for b in prange(block_start.size - 1):
+        out = block_out[b]
+        out[BAD_GRAIN] = -1.0
+        out[MAX_DISP2] = 0.0
+        for i in range(block_start[b], block_start[b + 1]):
+            m = grain_const[species[i], MASS]
+            _kick(i, xr, kin, species, grain_const, dt, drum_radius, drum_length,
+                  acc[i, 0] + m * gx, acc[i, 1] + m * gy, acc[i, 2] + m * gz, acc[i, 3], acc[i, 4],
+                  acc[i, 5], acc[i, 6], out)
+            for c in range(7):
+                acc[i, c] = 0.0
 
 
 @njit(**JIT)
@@ -277,27 +275,20 @@ def sort_grains(xr, kin, species, grain_id, ft_wall, xr2, kin2, ft_wall2, small_
 
 @njit(**JIT)
 def build_list(xr, kin, cells, cell_start, order, row_tmp, row_start, nbr, ft_pair,
-               old_row_start, old_nbr, old_ft, block_start, head_end, ring_size, inbox_size,
-               near_wall, ncell, skin, drum_radius, drum_length, sizes):
-    """For freshly sorted grains: build the half list into (row_start, nbr), assign blocks and
-    their heads, carry the pair friction memory over from (old_row_start, old_nbr, old_ft), flag
-    the grains near a wall and note every position. sizes gets (slots, widest row, ring size,
-    head size) needed; the status is ERR_BUFFERS when one exceeds what is allocated."""
+               old_row_start, old_nbr, old_ft, block_start, near_wall, ncell, skin, drum_radius,
+               drum_length, sizes):
+    """For freshly sorted grains: build the half list into (row_start, nbr), assign blocks,
+    carry the pair friction memory over from (old_row_start, old_nbr, old_ft), flag the grains
+    near a wall and note every position. sizes gets (slots, widest row) needed; the status is
+    ERR_BUFFERS when one exceeds what is allocated."""
     need = nb.build_half_list(xr, cells, cell_start, ncell, skin, row_tmp, row_start, nbr)
     sizes[0] = abs(need)
     sizes[1] = -need if need < 0 else 0
-    sizes[2] = 0
-    sizes[3] = 0
     if need < 0 or need > nbr.size:
         return ERR_BUFFERS
     nb.assign_blocks(cell_start, ncell, block_start)
-    if nb.block_halos(block_start, row_start, nbr, head_end) != nb.OK:
+    if nb.check_block_reach(block_start, row_start, nbr) != nb.OK:
         return ERR_BLOCKS
-    sizes[2] = nb.widest_reach(row_start, nbr) + 1
-    for b in range(head_end.size):
-        sizes[3] = max(sizes[3], head_end[b] - block_start[b])
-    if sizes[2] > ring_size or sizes[3] > inbox_size:
-        return ERR_BUFFERS
     nb.remap_pair_memory(order, row_start, nbr, ft_pair, old_row_start, old_nbr, old_ft)
     _mark_near_walls(xr, kin, near_wall, 0.5 * skin, drum_radius, drum_length)
     return OK
@@ -315,12 +306,11 @@ def _mark_near_walls(xr, kin, near_wall, margin, drum_radius, drum_length):
 
 
 @njit(**JIT)
-def advance(n_steps, xr, kin, rings, inboxes, species, grain_id, near_wall, ft_wall, xr2, kin2,
-            ft_wall2, small_tmp, id_tmp, cells, cell_start, cursor, order, row_tmp, row_start,
-            nbr, ft_pair, old_row_start, old_nbr, old_ft, block_start, head_end, pair_const,
-            grain_const, lo, cell_size, ncell, skin, gamma_t, dt, gx, gy, gz, drum_radius,
-            drum_length, omega_drum, omega_cap, law, max_overlap, block_out, need_rebuild,
-            status, sizes):
+def advance(n_steps, xr, kin, acc, species, grain_id, near_wall, ft_wall, xr2, kin2, ft_wall2,
+            small_tmp, id_tmp, cells, cell_start, cursor, order, row_tmp, row_start, nbr, ft_pair,
+            old_row_start, old_nbr, old_ft, block_start, pair_const, grain_const, lo, cell_size,
+            ncell, skin, gamma_t, dt, gx, gy, gz, drum_radius, drum_length, omega_drum,
+            omega_cap, law, max_overlap, block_out, need_rebuild, status, sizes):
     """Advance up to n_steps. status (int64[5]) gets (steps done, code, grain index, grain-buffer
     swaps, list swaps), sizes (int64[4]) what build_list needed; the worst overlap ratio is
     returned. A sort swaps
@@ -341,9 +331,8 @@ def advance(n_steps, xr, kin, rings, inboxes, species, grain_id, near_wall, ft_w
             status[3] += 1
             # the new list goes into the spare buffers, from the current one's memory
             code = build_list(xr, kin, cells, cell_start, order, row_tmp, old_row_start, old_nbr,
-                              old_ft, row_start, nbr, ft_pair, block_start, head_end,
-                              rings.shape[1], inboxes.shape[1], near_wall, ncell, skin,
-                              drum_radius, drum_length, sizes)
+                              old_ft, row_start, nbr, ft_pair, block_start, near_wall, ncell,
+                              skin, drum_radius, drum_length, sizes)
             if code != OK:
                 status[0] = k
                 status[1] = code
@@ -354,9 +343,11 @@ def advance(n_steps, xr, kin, rings, inboxes, species, grain_id, near_wall, ft_w
             ft_pair, old_ft = old_ft, ft_pair
             status[4] += 1
             need_rebuild[0] = 0
-        step(xr, kin, rings, inboxes, species, near_wall, ft_wall, row_start, nbr, ft_pair,
-             block_start, head_end, pair_const, grain_const, gamma_t, dt, gx, gy, gz, drum_radius,
-             drum_length, omega_drum, omega_cap, law, block_out)
+        contacts(xr, kin, acc, species, near_wall, ft_wall, row_start, nbr, ft_pair, block_start,
+                 pair_const, gamma_t, dt, drum_radius, drum_length, omega_drum, omega_cap, law,
+                 block_out)
+        kick_all(xr, kin, acc, species, block_start, grain_const, dt, gx, gy, gz, drum_radius,
+                 drum_length, block_out)
         worst = 0.0
         worst_b = 0
         disp = 0.0
