@@ -66,3 +66,21 @@ def test_resting_grains_stay_at_rest_for_1e5_steps(settled):
     corr = (w0 * w1).sum() / np.sqrt((w0**2).sum() * (w1**2).sum())
     assert corr > 0.9
     assert _inside(s, cfg)
+
+
+@pytest.mark.parametrize("dt_fraction", [5, 10, 15, 30])
+@pytest.mark.parametrize("drum_radius, fill", [(0.096, 0.2), (0.096, 0.5), (0.0144, 0.5), (0.2, 0.1)])
+def test_fill_settles_in_any_drum_at_any_accepted_time_step(drum_radius, fill, dt_fraction):
+    """Pouring and settling never trip the derived overlap bound: the paper's drum at 20 % and
+    50 % fill, the narrowest drum the schema accepts (3 R_L) and a 20 cm one, in a 2 cm slice,
+    at the coarsest dt the engine accepts (t_c/5) up to the paper's (t_c/30). The worst overlap
+    stays below the fastest-impact estimate itself (impact_overlap), not only below the bound."""
+    from bandsim.runner import prepare
+
+    cfg = RunConfig(drum_radius=drum_radius, drum_length=0.02, fill_fraction=fill,
+                    dt_fraction=dt_fraction, seed=3)
+    s = prepare(cfg)
+    assert s.worst_overlap < cfg.impact_overlap
+    r = np.hypot(s.pos[:, 0], s.pos[:, 1])
+    assert s.n == cfg.n_small + cfg.n_large and (r + s.radius - cfg.R_d < cfg.impact_overlap * cfg.r_small).all()
+    assert ((s.pos[:, 2] > 0) & (s.pos[:, 2] < cfg.drum_length)).all()

@@ -62,6 +62,21 @@ def test_fast_impact_with_ten_percent_overlap_keeps_e():
     assert r["e_measured"] == pytest.approx(r["e_expected"], rel=2e-2)
 
 
+@pytest.mark.parametrize("pair", ["SS", "SL", "LL", "SW", "LW"])
+def test_impact_at_the_full_drums_fastest_speed_keeps_e_and_tc(pair):
+    """Hard case of the paper's own drum (radius 9.6 cm): the fastest impact it allows, free fall
+    across the diameter plus the wall speed (RunConfig.impact_speed, 2.24 m/s), overlaps by
+    0.35-0.41 of the smaller radius. The law is linear, so e and t_c must stay as at 0.5 m/s:
+    within 0.5 % at N_dt = 30, and the overlap within 2 % of the undamped estimate
+    v sqrt(m_eff/k), below the derived bound max_overlap."""
+    cfg = RunConfig()
+    r = collide(pair, speed=cfg.impact_speed, config=cfg)
+    assert 0.3 < r["max_overlap_ratio"] < cfg.max_overlap
+    assert r["max_overlap_ratio"] == pytest.approx(r["max_overlap_expected"], rel=2e-2)
+    assert r["e_measured"] == pytest.approx(r["e_expected"], rel=5e-3)
+    assert r["contact_time"] == pytest.approx(r["contact_time_expected"], rel=5e-3)
+
+
 @pytest.mark.parametrize("pair, tc_ms, e", [("SS", 1.195, 0.9635), ("LW", 2.391, 0.9284)])
 def test_collide_cli_reports_notes_values(pair, tc_ms, e):
     out = subprocess.run([sys.executable, "-m", "bandsim.cli", "collide", "--pair", pair,

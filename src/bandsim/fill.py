@@ -5,6 +5,11 @@ in the lower part of the drum as a loose gas of solid fraction ``RAIN_SOLID_FRAC
 gravity brings them down onto the wall and each other. The short fall keeps impacts gentle
 (the soft springs of the paper's model would overlap by > 10 % for falls of more than ~2 cm).
 Settling ends when the total kinetic energy falls below (1/2) M settle_speed^2.
+
+When the gas would not fit in the drum (a short drum, where the caps leave large grains little
+room, or a full one), ``pour`` rains in stages: each stage a share of both species that fits in
+the room above the bed settled so far, as a gas on top of it, then settles; the next stage is
+placed around the grains already there.
 """
 
 from __future__ import annotations
@@ -37,18 +42,27 @@ def segment_height(radius: float, area: float) -> float:
 
 
 @njit(cache=True)
-def _place(cands, r_new, pos, rad, n_placed, n_target, head, nxt, lo, h, ncell, rmax_region, y_top):
-    """Accept candidates that fit (inside the region, no overlap); returns the new count."""
+def _place(cands, r_new, pos, rad, n_placed, n_target, head, nxt, lo, h, ncell, rmax_region, y_top,
+           as_is):
+    """Accept candidates that fit (inside the region, no overlap); returns the new count. With
+    ``as_is`` the candidates are grains already placed (pos, rad filled): only enter them in the
+    cell lists."""
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
     for c in range(cands.shape[0]):
         if n_placed >= n_target:
             break
         x, y, z = cands[c, 0], cands[c, 1], cands[c, 2]
+        ix = min(max(int((x - lo[0]) / h), 0), nx - 1)
+        iy = min(max(int((y - lo[1]) / h), 0), ny - 1)
+        iz = min(max(int((z - lo[2]) / h), 0), nz - 1)
+        if as_is:
+            cell = (iz * ny + iy) * nx + ix
+            nxt[n_placed] = head[cell]
+            head[cell] = n_placed
+            n_placed += 1
+            continue
         if x * x + y * y > (rmax_region - r_new) ** 2 or y > y_top - r_new:
             continue
-        ix = int((x - lo[0]) / h)
-        iy = int((y - lo[1]) / h)
-        iz = int((z - lo[2]) / h)
         ok = True
         for dz in range(-1, 2):
             for dy in range(-1, 2):
@@ -77,43 +91,103 @@ def _place(cands, r_new, pos, rad, n_placed, n_target, head, nxt, lo, h, ncell, 
     return n_placed
 
 
-def rain(cfg: RunConfig, rng: np.random.Generator):
-    """Random non-overlapping positions (m), radii (m) and species for the config's grains."""
-    n_s, n_l = cfg.n_small, cfg.n_large
+def rain(cfg: RunConfig, rng: np.random.Generator, n_small: int | None = None,
+         n_large: int | None = None, existing=None, y_floor: float | None = None,
+         partial: bool = False):
+    """Random non-overlapping positions (m), radii (m) and species: n_large large grains, then
+    n_small small ones (default: the config's counts), as a gas of solid fraction
+    RAIN_SOLID_FRACTION above ``y_floor`` (m; default: the bottom of the drum), around the
+    grains ``existing`` = (pos, radius) already in the drum. With ``partial``, a gas that does
+    not fit returns the grains placed (large first); otherwise that is a FillError."""
+    n_s = cfg.n_small if n_small is None else int(n_small)
+    n_l = cfg.n_large if n_large is None else int(n_large)
+    old_pos, old_rad = (np.zeros((0, 3)), np.zeros(0)) if existing is None else existing
+    n_old = len(old_rad)
     n = n_s + n_l
     solid = n_s * cfg.grain_volume_small + n_l * cfg.grain_volume_large
     r_region = cfg.R_d - 1e-9
-    area = solid / (RAIN_SOLID_FRACTION * (cfg.drum_length - 2 * cfg.R_L))
+    floor = -r_region if y_floor is None else max(-r_region, float(y_floor))
+    below = segment_area(r_region, floor)
+    area = below + solid / (RAIN_SOLID_FRACTION * (cfg.drum_length - 2 * cfg.R_L))
     y_top = segment_height(r_region, area)
     h = 2.0 * cfg.R_L
     lo = np.array([-r_region, -r_region, 0.0])
     ncell = np.maximum(1, np.ceil(np.array([2 * r_region, 2 * r_region, cfg.drum_length]) / h)).astype(np.int64)
     head = np.full(int(ncell.prod()), -1, dtype=np.int64)
-    nxt = np.full(n, -1, dtype=np.int64)
-    pos = np.zeros((n, 3))
-    rad = np.zeros(n)
-    placed = 0
-    for r_new, target in ((cfg.R_L, n_l), (cfg.r_small, n)):
+    nxt = np.full(n_old + n, -1, dtype=np.int64)
+    pos = np.zeros((n_old + n, 3))
+    rad = np.zeros(n_old + n)
+    # the grains already in the drum: obstacles in the cell lists, not moved
+    pos[:n_old], rad[:n_old] = old_pos, old_rad
+    placed = _place(old_pos, 0.0, pos, rad, 0, n_old, head, nxt, lo, h, ncell, np.inf, np.inf, True)
+    for r_new, target in ((cfg.R_L, n_old + n_l), (cfg.r_small, n_old + n)):
         tries = 0
         while placed < target:
             tries += 1
             if tries % 50 == 0:  # near saturation: let the gas extend a little higher
                 if y_top >= r_region:
+                    if partial:
+                        break
                     raise FillError(
-                        f"could not place {n} grains at random in the drum (placed {placed}); "
+                        f"could not place {n} grains at random in the drum (placed {placed - n_old}); "
                         "lower n_grains or fill_fraction"
                     )
                 y_top = min(r_region, y_top + cfg.R_L)
             m = 2 * (target - placed) + 64
             cands = np.column_stack([
                 rng.uniform(-r_region, r_region, m),
-                rng.uniform(-r_region, min(y_top, r_region), m),
+                rng.uniform(floor, min(y_top, r_region), m),
                 rng.uniform(r_new, cfg.drum_length - r_new, m),
             ])
             placed = _place(cands, r_new, pos, rad, placed, target, head, nxt, lo, h, ncell,
-                            r_region, y_top)
-    species = np.where(np.arange(n) < n_l, SPECIES_LARGE, SPECIES_SMALL).astype(np.int64)
-    return pos, rad, species
+                            r_region, y_top, False)
+        n_large_placed = placed - n_old if r_new == cfg.R_L else n_large_placed
+    species = np.where(np.arange(placed - n_old) < n_large_placed, SPECIES_LARGE, SPECIES_SMALL).astype(np.int64)
+    return pos[n_old:placed], rad[n_old:placed], species
+
+
+def segment_area(radius: float, y: float) -> float:
+    """Area of the part of a circle below the horizontal chord at height y."""
+    y = min(max(y, -radius), radius)
+    return radius**2 * math.acos(-y / radius) + y * math.sqrt(radius**2 - y * y)
+
+
+def pour(cfg: RunConfig, rng: np.random.Generator, make_system, progress=None):
+    """Rain the config's grains in and settle them, in as many stages as the drum needs (module
+    doc); ``make_system(pos, radius, species)`` builds the System of the grains so far. Returns
+    the settled System; its grain ids follow the order of pouring."""
+    n_s, n_l = cfg.n_small, cfg.n_large
+    total = n_s * cfg.grain_volume_small + n_l * cfg.grain_volume_large
+    room = cfg.drum_volume * (cfg.drum_length - 2 * cfg.R_L) / cfg.drum_length
+    if total <= 0.9 * RAIN_SOLID_FRACTION * room:  # the one gas fits: the paper's pour
+        pos, radius, species = rain(cfg, rng)
+        system = make_system(pos, radius, species)
+        settle(system, cfg, progress=progress)
+        return system
+    pos, radius, species = np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int64)
+    left_s, left_l = n_s, n_l
+    system = None
+    for stage in range(100):
+        floor = -cfg.R_d if system is None else float(np.percentile(pos[:, 1] + radius, 90))
+        free = (math.pi * cfg.R_d**2 - segment_area(cfg.R_d, floor)) * (cfg.drum_length - 2 * cfg.R_L)
+        share = min(1.0, 0.8 * RAIN_SOLID_FRACTION * free / (left_s * cfg.grain_volume_small
+                                                            + left_l * cfg.grain_volume_large))
+        want_l, want_s = int(math.ceil(share * left_l)), int(math.ceil(share * left_s))
+        p, r, sp = rain(cfg, rng, n_small=want_s, n_large=want_l, existing=(pos, radius),
+                        y_floor=floor, partial=True)
+        if len(r) == 0:
+            break
+        pos, radius, species = np.vstack([pos, p]), np.concatenate([radius, r]), np.concatenate([species, sp])
+        left_l -= int(np.sum(sp == SPECIES_LARGE))
+        left_s -= int(np.sum(sp == SPECIES_SMALL))
+        system = make_system(pos, radius, species)
+        settle(system, cfg, progress=progress)
+        pos, radius = system.by_id(system.pos).copy(), system.by_id(system.radius).copy()
+        species = system.by_id(system.species).astype(np.int64)
+        if left_s == 0 and left_l == 0:
+            return system
+    raise FillError(f"could not pour {n_s + n_l} grains into the drum ({left_s} small and {left_l} large "
+                    "left over after the bed filled it); lower n_grains or fill_fraction")
 
 
 def settle(system, cfg: RunConfig, chunk: int = 250, progress=None) -> float:

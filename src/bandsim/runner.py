@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .fill import rain, settle
+from .fill import pour
 from .observe import axial_counts, cap_gap_counts, radial_segregation, slice_radial_means, surface_angle
 from .params import RunConfig
 from .provenance import engine_digest
@@ -153,9 +153,8 @@ def check_threads(threads: int) -> None:
 def prepare(cfg: RunConfig, progress=None) -> System:
     """A settled bed in the resting drum, ready to rotate."""
     rng = np.random.default_rng(cfg.seed)
-    pos, radius, species = rain(cfg, rng)
-    system = System.from_config(cfg, pos, radius, species)
-    settle(system, cfg, progress=progress)
+    system = pour(cfg, rng, lambda pos, radius, species: System.from_config(cfg, pos, radius, species),
+                  progress=progress)
     system.time = 0.0  # time counts from the start of rotation
     system.steps = 0
     return system
