@@ -36,13 +36,14 @@ def soak(grains: int = 1000, steps: int = 1_000_000, rest_steps: int = 100_000, 
     inside = bool((rho <= cfg.R_d).all() and (system.pos[:, 2] >= 0).all()
                   and (system.pos[:, 2] <= cfg.drum_length).all())
     finite = bool(np.isfinite(system.pos).all() and np.isfinite(system.vel).all())
-    # stop the drum: the bed must come to rest, kinetic energy never growing after the avalanche
+    # stop the drum: the bed must come to rest, its mechanical energy never growing
     system.omega_drum = 0.0
-    ke_rest = []
+    ke_rest, e_rest = [], []
     for _ in range(rest_steps // 1000):
         system.run(1000)
         ke_rest.append(system.kinetic_energy())
-    ke_rest = np.array(ke_rest)
+        e_rest.append(mechanical_energy(system))
+    ke_rest, e_rest = np.array(ke_rest), np.array(e_rest)
     late = ke_rest[len(ke_rest) // 2:]
     return dict(
         grains=system.n, rotating_steps=steps, revolutions=steps * cfg.dt * cfg.rotation_rate,
@@ -56,7 +57,23 @@ def soak(grains: int = 1000, steps: int = 1_000_000, rest_steps: int = 100_000, 
         # what chatter would raise: the typical (median) late energy, not one slip
         ke_rest_second_half_median_over_start=float(np.median(late) / ke_rest[0]),
         ke_rest_per_grain_over_mSgRS=float(ke_rest[-1] / system.n / (cfg.mass_small * 9.81 * cfg.r_small)),
+        # a dissipative bed at rest only loses energy (creep and slips turn potential energy into
+        # motion that the contacts damp); chatter would inject it
+        rest_energy_lost_J=float(e_rest[0] - e_rest[-1]),
+        rest_energy_max_increase_J=float(np.diff(e_rest).max()) if len(e_rest) > 1 else 0.0,
     )
+
+
+def mechanical_energy(system) -> float:
+    """Kinetic + gravitational + elastic energy (J) at the synchronised time n: v_n = v_{n+1/2} -
+    dt F_n / 2m, x_n = x_{n+1} - dt v_{n+1/2} (leapfrog's half-step velocities lead the positions)."""
+    v_n = system.vel - 0.5 * system.dt * system.force * system.inv_mass[:, None]
+    w_n = system.omega - 0.5 * system.dt * system.torque * system.inv_inertia[:, None]
+    x = system.pos.copy()
+    system.pos[:] = x - system.dt * system.vel
+    pe = system.potential_energy()
+    system.pos[:] = x
+    return system.kinetic_energy(vel=v_n, omega=w_n) + pe
 
 
 def main(argv=None) -> int:

@@ -1,5 +1,7 @@
-# The speed-against-error study: `snakemake --cores 2 accuracy` (docs/accuracy.md).
+# The speed-against-error study: `snakemake --cores 2 accuracy` (docs/accuracy.md), into
+# results/accuracy/reduced/ (the full-size study: config/accuracy_full.yaml).
 # Every setting runs the base drum for every seed; errors are measured against the reference.
+name: reduced
 
 # The drum every setting runs (any bandsim.params.RunConfig key; SI units). Reduced like the
 # default study (drum radius 20 R_S, fill 30 %) so that 4 seeds x 10 settings fit ~15 minutes.

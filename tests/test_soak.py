@@ -25,14 +25,16 @@ def _check(res):
     # stays below the fastest-impact overlap itself, which this check can see fail
     soak_drum = RunConfig(drum_radius=0.048, drum_length=0.08, fill_fraction=0.3)
     assert res["worst_overlap"] < soak_drum.impact_overlap < soak_drum.max_overlap
-    # at rest the energy decays. The paper's friction law lets a resting contact creep
-    # (s = F/gamma_t), so now and then a grain slips and a little potential energy turns into
-    # motion (seen up to 1.4 % of the starting energy in 12 soaks of 2e5 steps, old and new
-    # engine): one slip is allowed, below 5 %. Chatter would instead keep every grain moving at
-    # mm/s, some 1e-4 of the start: the median of the second half must stay below 3e-5 (measured
-    # 1e-6 to 1e-5).
-    assert res["ke_rest_second_half_max_over_start"] < 0.05
-    assert res["ke_rest_second_half_median_over_start"] < 3e-5
+    # at rest the bed comes to rest: its kinetic energy falls a thousandfold. The paper's friction
+    # law lets a resting contact creep (s = F/gamma_t), so a heap keeps compacting and now and then
+    # a grain slips, turning potential energy into motion (a late burst of up to a few % of the
+    # starting kinetic energy, seen in 20 soaks of 2e5 steps). What the numerics must not do is
+    # inject energy (chatter): the mechanical energy, kinetic + gravitational + elastic, never
+    # grows between two samples 1,000 steps apart (tolerance 1e-9 J, against the 1e-6 J it loses
+    # per sample while a heap creeps, and the ~1e-7 J of kinetic energy chatter at mm/s carries).
+    assert res["ke_rest_end_J"] < 1e-3 * res["ke_rest_start_J"]
+    assert res["rest_energy_lost_J"] > 0
+    assert res["rest_energy_max_increase_J"] < 1e-9
 
 
 def test_short_soak_no_loss_no_nan_no_gain_at_rest():

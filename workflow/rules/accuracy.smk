@@ -5,6 +5,8 @@
 
 import functools
 
+from snakemake.exceptions import WorkflowError
+
 import bandsim.accuracy as accuracy
 
 
@@ -13,21 +15,37 @@ def accuracy_settings():
     return accuracy.load_config(config["accuracy"])
 
 
+def accuracy_dir(wildcards=None):
+    """results/accuracy/<name>/ of the settings file in use (name: the file's `name`)."""
+    return f"results/accuracy/{accuracy_settings()['name']}"
+
+
+def check_accuracy_name(wildcards):
+    """A study folder is built only from the settings file that names it."""
+    name = accuracy_settings()["name"]
+    if wildcards.acc != name:
+        raise WorkflowError(f"results/accuracy/{wildcards.acc}/ comes from another settings file: the one in "
+                            f"use names its study {name!r}; pass --config accuracy=PATH of the file named "
+                            f"{wildcards.acc!r}")
+    return []
+
+
 rule accuracy:
     localrule: True
     input:
-        "results/accuracy/speed_vs_error.csv",
-        "results/accuracy/speed_vs_error.png",
+        lambda wc: accuracy_dir() + "/speed_vs_error.csv",
+        lambda wc: accuracy_dir() + "/speed_vs_error.png",
 
 
 rule accuracy_contact:
     # Contact-level errors of every setting (bandsim collide against the analytical law).
     input:
         numba_cache=ancient(NUMBA_DONE),
+        name=check_accuracy_name,
     output:
-        "results/accuracy/contact.csv",
+        "results/accuracy/{acc}/contact.csv",
     log:
-        "results/logs/accuracy/contact.log",
+        "results/logs/accuracy/{acc}/contact.log",
     threads: 1
     script:
         "../scripts/accuracy_contact.py"
@@ -37,11 +55,13 @@ rule accuracy_drum:
     # One short drum run of one setting and seed: cost and drum-level metrics (or "unstable").
     input:
         numba_cache=ancient(NUMBA_DONE),
+        name=check_accuracy_name,
     output:
-        "results/accuracy/drum/{setting}_s{seed}.json",
+        "results/accuracy/{acc}/drum/{setting}_s{seed}.json",
     log:
-        "results/logs/accuracy/{setting}_s{seed}.log",
+        "results/logs/accuracy/{acc}/{setting}_s{seed}.log",
     wildcard_constraints:
+        acc=r"[A-Za-z0-9_-]+",
         setting=accuracy.SETTING_PATTERN,
         seed=r"\d+",
     threads: 1
@@ -52,13 +72,13 @@ rule accuracy_drum:
 rule accuracy_summary:
     # Means over seeds with 95 % intervals, differences from the reference, and the figure.
     input:
-        contact="results/accuracy/contact.csv",
-        drum=lambda wc: expand("results/accuracy/drum/{setting}_s{seed}.json",
+        contact="results/accuracy/{acc}/contact.csv",
+        drum=lambda wc: expand("results/accuracy/{acc}/drum/{setting}_s{seed}.json", acc=wc.acc,
                                setting=[s.name for s in accuracy.settings_from_config(accuracy_settings())],
                                seed=accuracy_settings()["seeds"]),
     output:
-        csv="results/accuracy/speed_vs_error.csv",
-        png=report("results/accuracy/speed_vs_error.png", caption="../report/speed_vs_error.rst",
+        csv="results/accuracy/{acc}/speed_vs_error.csv",
+        png=report("results/accuracy/{acc}/speed_vs_error.png", caption="../report/speed_vs_error.rst",
                    category="Accuracy"),
     localrule: True
     script:

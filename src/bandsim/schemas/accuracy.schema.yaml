@@ -7,6 +7,11 @@ type: object
 additionalProperties: false
 required: [base, dt_fractions, reference, seeds]
 properties:
+  name:
+    description: the study's folder under results/accuracy/ (letters, digits, - and _)
+    type: string
+    pattern: "^[A-Za-z0-9_-]+$"
+    default: reduced
   base:
     description: the drum every setting runs (bandsim.params.RunConfig keys, SI units)
     type: object
