@@ -1,11 +1,14 @@
 # Runs B and C of the paper at full size, here on 2 cores (issue 11):
 #   snakemake --cores 2 --configfile config/reproduce.yaml
 # The paper's drum (radius 9.6 cm, l = 40 cm, 20 % fill, same seed), 150 revolutions sampled every
-# 0.1 revolution, with particle snapshots for the merging analysis. The time step is the lead's to
-# fix from the full-size accuracy measurement (dt_fraction 15 for now).
+# 0.1 revolution, with particle snapshots every 5 revolutions for the merging analysis.
+# The time step is t_c/10: the full-size accuracy study (config/accuracy_full.yaml, README) found
+# no difference from t_c/60 in the angle of repose, the radial index or Delta_seg at 9.6 cm
+# (4 seeds, 95 % intervals of +-1.8 deg, +-0.05, +-0.03) and contact errors of 0.35 % in e and
+# 0.8 % in t_c; every time step from t_c/5 to t_c/60 ran without a stop.
 #
-# Cost: 13,050 grains each; 150 rev at dt_fraction 15 = 3.77e6 steps; 4.9e10 particle-steps per
-# run: ~2.3 h per run at 6e6 particle-steps/s on one thread, both runs side by side (one thread
+# Cost: 13,050 grains each; 150 rev at dt_fraction 10 = 2.51e6 steps; 3.3e10 particle-steps per
+# run: ~75 min per run at 7.4e6 particle-steps/s on one thread, both runs side by side (one thread
 # each). The runs checkpoint every 5 revolutions; a stop keeps its samples in cs.partial.nc, and
 # after raising run.max_overlap (a runtime key) Snakemake resumes the run.
 base: null
@@ -14,11 +17,12 @@ run:
   drum_radius: 0.096
   drum_length: 0.40
   fill_fraction: 0.20
-  dt_fraction: 15           # to be decided by the lead (full-size accuracy study)
+  dt_fraction: 10           # the full-size accuracy study (header)
   revolutions: 150
   sample_every_rev: 0.1
   slice_width: 0.0048       # m: R_L
-  snapshot_revolutions: [0, 15, 40, 75, 110, 130, 150]
+  snapshot_revolutions: [0, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75, 80, 85, 90,
+                         95, 100, 105, 110, 115, 120, 125, 130, 135, 140, 145, 150]
   seed: 1
   threads: 1
 
