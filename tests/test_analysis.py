@@ -26,6 +26,7 @@ from bandsim.analysis import (
     final_profile,
     oscillation_from_dataset,
     phase_bands,
+    phase_cap_layer,
     phase_oscillation,
     runs_frame,
     validate_schema,
@@ -347,6 +348,92 @@ def test_phase_bands_table():
     row = table.loc[(0.8, 1.0)]
     assert (row["n_s_bands_min"], row["n_s_bands_median"], row["n_s_bands_max"]) == (3, 3.5, 4)
     assert (row["n_l_bands_min"], row["n_l_bands_max"], row["n_seeds"]) == (1, 2, 4)
+
+
+def _sweep_table():
+    """A sweep study's run table over mu_cap x fill_fraction (drum_length and contrast constant):
+    cells (0.1, 0.2) with seeds 1-3, (1.0, 0.2) with seeds 1-2, (0.1, 0.35) with seed 1."""
+    rows = [
+        # mu_cap, fill, seed, oscillating, period, n_s, n_l, cap calls (left, right), S shares (left, right)
+        (0.1, 0.20, 1, True, 6.0, 2, 1, ("S", "S"), (0.9, 0.8)),
+        (0.1, 0.20, 2, True, 8.0, 3, 2, ("S", "mixed"), (0.7, 0.5)),
+        (0.1, 0.20, 3, False, None, 4, 2, ("L", "S"), (0.2, 0.6)),
+        (1.0, 0.20, 1, False, None, 1, 1, ("mixed", "L"), (0.5, 0.1)),
+        (1.0, 0.20, 2, False, None, 1, 2, ("L", "mixed"), (0.3, 0.4)),
+        (0.1, 0.35, 1, False, 9.0, 5, 4, (None, None), (None, None)),  # no cap histograms
+    ]
+    return pd.DataFrame([
+        dict(drum_length=0.1, contrast=1.0, mu_cap=cap, fill_fraction=fill, seed=seed, oscillating=osc,
+             oscillation_period_rotations=period, n_s_bands=n_s, n_l_bands=n_l,
+             cap_layer_left=calls[0], cap_layer_right=calls[1], cap_s_share_left=shares[0],
+             cap_s_share_right=shares[1], cap_s_share_bed=0.5)
+        for cap, fill, seed, osc, period, n_s, n_l, calls, shares in rows])
+
+
+SWEEP_AXES = ("mu_cap", "fill_fraction")
+
+
+def test_phase_tables_over_other_axes():
+    df = _sweep_table()
+    osc = phase_oscillation(df, axes=SWEEP_AXES)
+    assert list(osc.columns[:2]) == list(SWEEP_AXES) and list(osc.columns[2:]) == [
+        "n_seeds", "n_runs", "n_oscillating", "fraction_oscillating", "median_period_rotations"]
+    assert list(zip(osc["mu_cap"], osc["fill_fraction"])) == [(0.1, 0.2), (0.1, 0.35), (1.0, 0.2)]
+    cell = osc.set_index(list(SWEEP_AXES))
+    assert cell.loc[(0.1, 0.2), "n_seeds"] == 3 and cell.loc[(0.1, 0.2), "n_oscillating"] == 2
+    assert cell.loc[(0.1, 0.2), "fraction_oscillating"] == pytest.approx(2 / 3)
+    assert cell.loc[(0.1, 0.2), "median_period_rotations"] == pytest.approx(7.0)
+    assert np.isnan(cell.loc[(0.1, 0.35), "median_period_rotations"])  # a period without oscillation is ignored
+    bands = phase_bands(df, axes=SWEEP_AXES).set_index(list(SWEEP_AXES))
+    assert list(bands.columns[:2]) == ["n_seeds", "n_runs"]
+    row = bands.loc[(0.1, 0.2)]
+    assert (row["n_s_bands_min"], row["n_s_bands_median"], row["n_s_bands_max"]) == (2, 3, 4)
+    assert (row["n_l_bands_median"], bands.loc[(1.0, 0.2), "n_l_bands_median"]) == (2, 1.5)
+    # the default axes still give one cell here: every run has the same length and contrast
+    assert len(phase_oscillation(df)) == 1 and list(phase_bands(df).columns[:2]) == ["drum_length", "contrast"]
+    # axes in the other order: the same cells, the first axis first
+    swapped = phase_oscillation(df, axes=SWEEP_AXES[::-1])
+    assert list(swapped.columns[:2]) == list(SWEEP_AXES[::-1]) and len(swapped) == 3
+
+
+def test_phase_cap_layer_table():
+    table = phase_cap_layer(_sweep_table(), axes=SWEEP_AXES)
+    assert list(table.columns) == list(SWEEP_AXES) + [
+        "n_seeds", "n_runs", "n_caps_s", "n_caps_l", "n_caps_mixed", "n_caps_none", "cap_layer_majority",
+        "cap_s_share_mean", "cap_s_share_bed"]
+    cell = table.set_index(list(SWEEP_AXES))
+    a, b, c = cell.loc[(0.1, 0.2)], cell.loc[(1.0, 0.2)], cell.loc[(0.1, 0.35)]
+    # (0.1, 0.2): caps S S / S mixed / L S -> 4 S, 1 L, 1 mixed; shares (0.9+0.8+0.7+0.5+0.2+0.6)/6
+    assert (a["n_seeds"], a["n_runs"], a["n_caps_s"], a["n_caps_l"], a["n_caps_mixed"], a["n_caps_none"]) == (
+        3, 3, 4, 1, 1, 0)
+    assert a["cap_layer_majority"] == "S" and a["cap_s_share_mean"] == pytest.approx(3.7 / 6)
+    # (1.0, 0.2): mixed L / L mixed -> a tie of L and mixed
+    assert (b["n_caps_s"], b["n_caps_l"], b["n_caps_mixed"], b["cap_layer_majority"]) == (0, 2, 2, "L/mixed")
+    assert b["cap_s_share_mean"] == pytest.approx(0.325) and b["cap_s_share_bed"] == 0.5
+    # (0.1, 0.35): no calls, no shares
+    assert (c["n_caps_s"], c["n_caps_l"], c["n_caps_mixed"], c["n_caps_none"]) == (0, 0, 0, 2)
+    assert pd.isna(c["cap_layer_majority"]) and np.isnan(c["cap_s_share_mean"])
+    # from a CSV (empty cells for no call) the same table; without cap_s_share_bed its column is NaN
+    import io
+
+    buffer = io.StringIO()
+    _sweep_table().drop(columns="cap_s_share_bed").to_csv(buffer, index=False)
+    again = phase_cap_layer(pd.read_csv(io.StringIO(buffer.getvalue())), axes=SWEEP_AXES)
+    assert (again["n_caps_s"] == table["n_caps_s"]).all() and again["cap_s_share_bed"].isna().all()
+    assert np.allclose(again["cap_s_share_mean"], table["cap_s_share_mean"], equal_nan=True)
+
+
+def test_phase_tables_refuse_bad_input():
+    df = _sweep_table()
+    with pytest.raises(ValueError, match="lacks columns \\['mu_cap_s'\\]"):
+        phase_oscillation(df, axes=("mu_cap_s", "fill_fraction"))
+    for axes in (("mu_cap",), ("mu_cap", "mu_cap"), ("mu_cap", "fill_fraction", "seed")):
+        with pytest.raises(ValueError, match="axes = "):
+            phase_bands(df, axes=axes)
+    with pytest.raises(ValueError, match="cap_layer_right holds \\['X'\\]; allowed: S, L, mixed"):
+        phase_cap_layer(df.assign(cap_layer_right="X"), axes=SWEEP_AXES)
+    with pytest.raises(ValueError, match="cap_s_share_left"):
+        phase_cap_layer(df.drop(columns="cap_s_share_left"), axes=SWEEP_AXES)
 
 
 def test_runs_frame_from_analyze():

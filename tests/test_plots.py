@@ -110,3 +110,102 @@ def test_plot_band_tracks_and_radial_core(tmp_path):
 def test_plot_phase_bands_says_its_convention(runs_table, tmp_path):
     df = runs_table.assign(n_s_bands_paper=runs_table["n_s_bands"] - 2, n_l_bands_paper=runs_table["n_l_bands"])
     _check_png(plots.plot_phase_bands(phase_bands(df, convention="paper"), tmp_path / "paper.png"))
+
+
+# ---- phase diagrams over any two axes, and the end-cap layer --------------------------------------
+from bandsim.analysis import phase_cap_layer  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def sweep_table():
+    """A sweep over mu_cap x fill_fraction, 2 seeds per cell, cap layers turning from L to S with mu_cap."""
+    rows = []
+    for cap in (0.1, 0.5, 1.0):
+        for fill in (0.2, 0.35):
+            for seed in (1, 2):
+                left = "L" if cap < 0.3 else "S" if cap > 0.7 else "mixed"
+                rows.append(dict(mu_cap=cap, fill_fraction=fill, seed=seed, oscillating=seed == 1,
+                                 oscillation_period_rotations=6.0 if seed == 1 else None, n_s_bands=1 + seed,
+                                 n_l_bands=seed, cap_layer_left=left, cap_layer_right="mixed" if seed == 1 else left,
+                                 cap_s_share_left=0.2 + 0.6 * cap, cap_s_share_right=0.5, cap_s_share_bed=0.5))
+    return pd.DataFrame(rows)
+
+
+def _figures(monkeypatch):
+    """Every Figure the plots save, in order (the real _save still writes the file)."""
+    saved, save = [], plots._save
+
+    def keep(fig, path):
+        saved.append(fig)
+        return save(fig, path)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    return saved
+
+
+def _labels(fig):
+    """(x labels, y labels, colour-bar labels) of a figure's axes."""
+    heat = [ax for ax in fig.axes if ax.images]
+    bars = [ax for ax in fig.axes if not ax.images]
+    return [ax.get_xlabel() for ax in heat], [ax.get_ylabel() for ax in heat], [ax.get_ylabel() for ax in bars]
+
+
+def test_phase_axis_labels_have_names_and_units():
+    assert plots.phase_axis_label("drum_length") == "drum length l (cm)"
+    assert plots.phase_axis_label("fill_fraction").endswith("(%)")
+    assert plots.phase_axis_label("mu_cap").startswith("end-cap friction") and "(dimensionless)" in \
+        plots.phase_axis_label("mu_cap")
+    assert plots.phase_axis_label("contrast").endswith("(dimensionless)")
+    assert plots.phase_axis_label("not_a_key") == "not_a_key"  # unknown: the column name
+    assert plots._tick_labels("fill_fraction", [0.2, 0.35]) == ["20", "35"]
+    assert plots._tick_labels("drum_length", [0.4, 1.6]) == ["40", "160"]
+    assert plots._tick_labels("not_a_key", [0.25, 3]) == ["0.25", "3"]
+
+
+def test_phase_plots_over_other_axes(sweep_table, tmp_path, monkeypatch):
+    figs = _figures(monkeypatch)
+    axes = ("mu_cap", "fill_fraction")
+    _check_png(plots.plot_phase_oscillation(phase_oscillation(sweep_table, axes=axes), tmp_path / "o.png", axes=axes))
+    _check_png(plots.plot_phase_bands(phase_bands(sweep_table, axes=axes), tmp_path / "b.png", axes=axes))
+    _check_png(plots.plot_phase_cap_layer(phase_cap_layer(sweep_table, axes=axes), tmp_path / "c.png", axes=axes))
+    assert len(figs) == 3
+    for fig, n_maps in zip(figs, (1, 2, 1)):
+        xs, ys, _ = _labels(fig)
+        assert xs == [plots.phase_axis_label("mu_cap")] * n_maps and ys == [plots.phase_axis_label("fill_fraction")] * n_maps
+        heat = [ax for ax in fig.axes if ax.images][0]
+        assert [t.get_text() for t in heat.get_xticklabels()] == ["0.1", "0.5", "1"]
+        assert [t.get_text() for t in heat.get_yticklabels()] == ["20", "35"]  # fill in %
+    with pytest.raises(ValueError, match="lacks \\['drum_length', 'contrast'\\]"):
+        plots.plot_phase_oscillation(phase_oscillation(sweep_table, axes=axes), tmp_path / "x.png")
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_plot_phase_cap_layer(sweep_table, tmp_path, monkeypatch):
+    figs = _figures(monkeypatch)
+    axes = ("mu_cap", "fill_fraction")
+    table = phase_cap_layer(sweep_table, axes=axes)
+    _check_png(plots.plot_phase_cap_layer(table, tmp_path / "cap.png", title="caps", axes=axes))
+    fig = figs[-1]
+    _, _, bars = _labels(fig)
+    assert len(bars) == 1 and "volume share" in bars[0] and "(dimensionless)" in bars[0] and "0.50" in bars[0]
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    # (0.1, fill): caps L, mixed / L, L -> 0 S, 3 L, 1 mixed; (1.0, fill): S, mixed / S, S
+    assert texts.count("S 0 / L 3 / mixed 1\nshare 0.38\nn=2") == 2
+    assert texts.count("S 3 / L 0 / mixed 1\nshare 0.65\nn=2") == 2
+    assert fig.axes[0].get_title() == "caps"
+    # a cell whose runs have no cap calls, and a table without the bed's share, still draw
+    empty = sweep_table.assign(cap_layer_left=None, cap_layer_right=None, cap_s_share_left=np.nan,
+                               cap_s_share_right=np.nan).drop(columns="cap_s_share_bed")
+    _check_png(plots.plot_phase_cap_layer(phase_cap_layer(empty, axes=axes), tmp_path / "none.png", axes=axes),
+               min_bytes=5_000)
+    assert "S 0 / L 0 / mixed 0\nshare: -\nn=2\n(4 caps not called)" in [t.get_text() for t in figs[-1].axes[0].texts]
+
+
+def test_default_phase_plots_keep_length_and_contrast_labels(runs_table, tmp_path, monkeypatch):
+    figs = _figures(monkeypatch)
+    plots.plot_phase_oscillation(phase_oscillation(runs_table), tmp_path / "o.png")
+    xs, ys, bars = _labels(figs[-1])
+    assert xs == ["drum length l (cm)"] and ys[0].startswith("friction contrast") and ys[0].endswith("(dimensionless)")
+    assert bars == ["fraction of seeds oscillating (dimensionless)"]
+    heat = [ax for ax in figs[-1].axes if ax.images][0]
+    assert [t.get_text() for t in heat.get_xticklabels()] == ["40", "80", "160"]

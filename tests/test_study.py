@@ -177,14 +177,17 @@ def test_runs_table_and_phase_diagrams(tmp_path):
     assert (df["contrast"] == [0.5, 0.5, 1.0, 1.0]).all()  # the swept value, not mu_ss/mu_ll
     assert (df["delta_seg_ratio"] == 5.0).all() and (df["n_grains"] == 112).all()
     assert (df["wall_band_left"] == "S").all() and (df["drum_length_cm"] == [10, 10, 20, 20]).all()
-    out = {k: tmp_path / "summary" / k for k in ("o.csv", "o.png", "b.csv", "b.png")}
+    out = {k: tmp_path / "summary" / k for k in ("o.csv", "o.png", "b.csv", "b.png", "c.csv", "c.png")}
     tables = study.write_phase_diagrams(tmp_path / "summary" / "runs.csv", out["o.csv"], out["o.png"],
-                                        out["b.csv"], out["b.png"])
+                                        out["b.csv"], out["b.png"], out["c.csv"], out["c.png"])
     osc = pd.read_csv(out["o.csv"])
     assert len(osc) == 2 and (osc["fraction_oscillating"] == 0.5).all() and (osc["median_period_rotations"] == 4).all()
     assert len(tables["phase_bands"]) == 2
-    for key in ("o.png", "b.png"):
+    caps = pd.read_csv(out["c.csv"])  # these runs have no cap calls: every cap "not called"
+    assert list(caps.columns[:4]) == ["drum_length", "contrast", "n_seeds", "n_runs"] and (caps["n_caps_none"] == 4).all()
+    for key in ("o.png", "b.png", "c.png"):
         assert mpimg.imread(out[key]).ndim == 3
+    assert sorted(p.name for p in out["o.csv"].parent.iterdir()) == sorted(list(out) + ["runs.csv"])  # no temporaries
 
 
 def test_failed_simulation_leaves_no_file(tmp_path):
@@ -365,19 +368,31 @@ def test_phase_diagrams_over_other_axes(tmp_path):
     import pandas as pd
 
     paths = []
+    calls = [("S", "S"), ("S", "mixed"), ("L", "L"), (None, None)]
     for i, (cap, fill, seed) in enumerate([(0.1, 0.2, 1), (0.1, 0.2, 2), (1.0, 0.2, 1), (0.1, 0.35, 1)]):
-        m = _metrics(f"r{i}", 0.1, 1.0, seed, oscillating=bool(cap > 0.5))
+        m = _metrics(f"r{i}", 0.1, 1.0, seed, oscillating=bool(cap > 0.5), cap_layer_left=calls[i][0],
+                     cap_layer_right=calls[i][1], cap_s_share_left=0.8 if calls[i][0] else None,
+                     cap_s_share_right=0.6 if calls[i][1] else None, cap_s_share_bed=0.5)
         m["sweep"] = {"mu_cap": cap, "fill_fraction": fill, "seed": seed}
         p = tmp_path / f"m{i}.json"
         p.write_text(json.dumps(m))
         paths.append(p)
     df = study.write_runs_csv(paths, tmp_path / "runs.csv")
     assert list(df.columns[-2:]) == ["mu_cap", "fill_fraction"]
-    out = {k: tmp_path / k for k in ("o.csv", "o.png", "b.csv", "b.png")}
+    assert (df["cap_s_share_bed"] == 0.5).all() and list(df["cap_layer_left"].fillna("-")) == ["S", "S", "-", "L"]
+    out = {k: tmp_path / k for k in ("o.csv", "o.png", "b.csv", "b.png", "c.csv", "c.png")}
     study.write_phase_diagrams(tmp_path / "runs.csv", out["o.csv"], out["o.png"], out["b.csv"], out["b.png"],
-                               axes=("mu_cap", "fill_fraction"))
+                               out["c.csv"], out["c.png"], axes=("mu_cap", "fill_fraction"))
     osc = pd.read_csv(out["o.csv"])
     assert list(osc.columns[:2]) == ["mu_cap", "fill_fraction"] and len(osc) == 3
     cell = osc.set_index(["mu_cap", "fill_fraction"])
     assert cell.loc[(0.1, 0.2), "n_seeds"] == 2 and cell.loc[(1.0, 0.2), "fraction_oscillating"] == 1.0
-    assert out["o.png"].stat().st_size > 0 and out["b.png"].stat().st_size > 0
+    bands = pd.read_csv(out["b.csv"])
+    assert list(bands.columns[:2]) == ["mu_cap", "fill_fraction"] and "drum_length" not in bands.columns
+    caps = pd.read_csv(out["c.csv"]).set_index(["mu_cap", "fill_fraction"])
+    a, b, c = caps.loc[(0.1, 0.2)], caps.loc[(1.0, 0.2)], caps.loc[(0.1, 0.35)]
+    assert (a["n_caps_s"], a["n_caps_mixed"], a["cap_layer_majority"]) == (3, 1, "S")
+    assert a["cap_s_share_mean"] == pytest.approx(0.7) and a["cap_s_share_bed"] == 0.5
+    assert (b["n_caps_l"], b["cap_layer_majority"], c["n_caps_none"]) == (2, "L", 2) and pd.isna(c["cap_layer_majority"])
+    for key in ("o.png", "b.png", "c.png"):
+        assert out[key].stat().st_size > 0

@@ -48,6 +48,8 @@ PHASE_OSC_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs", "n_oscillat
                      "fraction_oscillating", "median_period_rotations"]
 PHASE_BAND_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs"] + [
     f"n_{s}_bands_{q}" for s in ("s", "l") for q in ("median", "min", "max")]
+PHASE_CAP_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs", "n_caps_s", "n_caps_l", "n_caps_mixed",
+                     "n_caps_none", "cap_layer_majority", "cap_s_share_mean", "cap_s_share_bed"]
 RUN_FIGURES = ("spacetime.png", "binary.png", "delta_seg.png")
 
 
@@ -97,7 +99,13 @@ def test_smoke_study_outputs(smoke):
     assert len(osc) == len(bands) == cells
     assert (osc["n_seeds"] == len(sweep["seeds"])).all() and (bands["n_runs"] == len(sweep["seeds"])).all()
 
-    pngs = [results / "summary" / "phase_oscillation.png", results / "summary" / "phase_bands.png"]
+    caps = pd.read_csv(results / "summary" / "phase_cap_layer.csv")
+    assert list(caps.columns) == PHASE_CAP_COLUMNS and len(caps) == cells
+    counts = caps[["n_caps_s", "n_caps_l", "n_caps_mixed", "n_caps_none"]].sum(axis=1)
+    assert (counts == 2 * caps["n_runs"]).all()  # two caps per run, each counted once
+    assert caps["cap_s_share_bed"].between(0, 1).all() and caps["cap_s_share_mean"].dropna().between(0, 1).all()
+
+    pngs = [results / "summary" / f"{name}.png" for name in ("phase_oscillation", "phase_bands", "phase_cap_layer")]
     for rid in st.ids:
         run_dir = results / "runs" / rid
         metrics = json.loads((run_dir / "metrics.json").read_text())
@@ -133,9 +141,10 @@ def test_smoke_report_has_every_figure_with_caption(smoke):
         for caption in ("Grey-scale space-time plot of run", "Binary space-time plot of run",
                         "Segregation function of run"):
             assert f"{caption} {rid}" in html, (caption, rid)
-    for name in ("phase_oscillation.png", "phase_bands.png", "runs.csv"):
+    for name in ("phase_oscillation.png", "phase_bands.png", "phase_cap_layer.png", "runs.csv"):
         assert f"results/summary/{name}" in html
     assert "Oscillation phase diagram" in html and "Band-count phase diagram" in html
+    assert "End-cap layer phase diagram" in html and "drum_length across, contrast up" in html
 
 
 # ---- 2. the default study -----------------------------------------------------------------------

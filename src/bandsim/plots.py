@@ -7,11 +7,12 @@ of the global backend. Imports ``bandsim.analysis`` only, never the engine.
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection
-from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.colors import BoundaryNorm, LinearSegmentedColormap, ListedColormap, Normalize, TwoSlopeNorm
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
@@ -25,6 +26,9 @@ __all__ = [
     "plot_delta_seg",
     "plot_phase_oscillation",
     "plot_phase_bands",
+    "plot_phase_cap_layer",
+    "phase_axis_label",
+    "PHASE_AXIS_LABELS",
     "plot_drum_side",
     "plot_large_by_band",
     "plot_band_tracks",
@@ -127,40 +131,120 @@ def plot_delta_seg(df_series, path, delta_seg_mixed: float | None = None, title:
     return _save(fig, path)
 
 
-def _grid(table, value: str):
-    """(matrix [contrast, length], lengths (m), contrasts) of ``value`` from a phase table."""
-    pivot = table.pivot_table(index="contrast", columns="drum_length", values=value, aggfunc="first")
+# Phase-diagram axes: column -> (label, unit shown, factor from the column's unit to the shown one).
+# The columns are those of runs.csv (SI units; fractions as 0..1); an axis not listed is labelled
+# with its column name and its values as they are.
+PHASE_AXIS_LABELS = {
+    "drum_length": ("drum length l", "cm", 100.0),
+    "drum_length_cm": ("drum length l", "cm", 1.0),
+    "contrast": (r"friction contrast $\mu_{SS}/\mu_{LL}$", "dimensionless", 1.0),
+    "mu_cap": (r"end-cap friction $\mu_{cap} = \mu_{cap,S} = \mu_{cap,L}$", "dimensionless", 1.0),
+    "mu_cap_s": (r"small bead - end cap friction $\mu_{cap,S}$", "dimensionless", 1.0),
+    "mu_cap_l": (r"large bead - end cap friction $\mu_{cap,L}$", "dimensionless", 1.0),
+    "mu_ss": (r"small-small friction $\mu_{SS}$", "dimensionless", 1.0),
+    "mu_ll": (r"large-large friction $\mu_{LL}$", "dimensionless", 1.0),
+    "mu_sl": (r"small-large friction $\mu_{SL}$", "dimensionless", 1.0),
+    "mu_sw": (r"small bead - cylinder friction $\mu_{SW}$", "dimensionless", 1.0),
+    "mu_lw": (r"large bead - cylinder friction $\mu_{LW}$", "dimensionless", 1.0),
+    "fill_fraction": ("fill fraction (settled bed / drum volume)", "%", 100.0),
+    "small_volume_fraction": ("small beads' share of the solid volume", "%", 100.0),
+    "packing_fraction": ("packing fraction of the settled bed", "%", 100.0),
+    "drum_radius": ("drum radius $R_d$", "cm", 100.0),
+    "r_small": ("small-bead radius $R_S$", "mm", 1000.0),
+    "r_large": ("large-bead radius $R_L$", "mm", 1000.0),
+    "rotation_rate": ("rotation rate f", "rev/s", 1.0),
+    "revolutions": ("revolutions simulated", "rev", 1.0),
+    "dt_fraction": (r"time-step fraction $N_{dt}$ = $t_c$/dt", "dimensionless", 1.0),
+    "stiffness_scale": ("stiffness scale s", "dimensionless", 1.0),
+    "caps_rotate": ("end caps turn with the cylinder", "true/false", None),
+    "seed": ("random seed of the filling", "-", None),
+}
+
+
+def phase_axis_label(axis: str) -> str:
+    """Axis label of a phase-diagram axis: its name and unit (PHASE_AXIS_LABELS), else the column name."""
+    if axis not in PHASE_AXIS_LABELS:
+        return axis
+    name, unit, _ = PHASE_AXIS_LABELS[axis]
+    return f"{name} ({unit})"
+
+
+def _tick_labels(axis: str, values) -> list[str]:
+    """Tick labels of an axis' values in its shown unit (PHASE_AXIS_LABELS); others as they are."""
+    factor = PHASE_AXIS_LABELS.get(axis, (None, None, None))[2]
+    out = []
+    for v in values:
+        if factor is not None and isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool):
+            out.append(f"{factor * float(v):.4g}")
+        else:
+            out.append(f"{v:.4g}" if isinstance(v, (float, np.floating)) else str(v))
+    return out
+
+
+def _phase_axes(table, axes) -> tuple[str, str]:
+    """The (x, y) columns of a phase table; an error naming any that the table lacks."""
+    axes = (axes,) if isinstance(axes, str) else tuple(axes)
+    if len(axes) != 2 or axes[0] == axes[1]:
+        raise ValueError(f"axes = {axes!r}; allowed: two different columns of the phase table (x, y)")
+    missing = [a for a in axes if a not in table.columns]
+    if missing:
+        raise ValueError(f"axes = {axes!r}: the phase table lacks {missing} (has {list(table.columns)})")
+    return axes
+
+
+def _grid(table, value: str, axes=("drum_length", "contrast")):
+    """(matrix [y, x], x values, y values) of ``value`` from a phase table; axes = (x, y) columns."""
+    x, y = axes
+    pivot = table.pivot_table(index=y, columns=x, values=value, aggfunc="first", dropna=False)
     pivot = pivot.sort_index(axis=0).sort_index(axis=1)
-    return pivot.to_numpy(dtype=float), pivot.columns.to_numpy(dtype=float), pivot.index.to_numpy(dtype=float)
+    return pivot.to_numpy(dtype=float), pivot.columns.to_numpy(), pivot.index.to_numpy()
 
 
-def _heatmap(ax, fig, table, value, cbar_label, vmin=None, vmax=None, cmap="viridis", annotate=None):
-    grid, lengths, contrasts = _grid(table, value)
-    image = ax.imshow(grid, origin="lower", aspect="auto", cmap=cmap, vmin=vmin, vmax=vmax)
-    ax.set_xticks(range(lengths.size), [f"{100 * v:g}" for v in lengths])
-    ax.set_yticks(range(contrasts.size), [f"{v:.3g}" for v in contrasts])
-    ax.set_xlabel("drum length l (cm)")
-    ax.set_ylabel(r"friction contrast $\mu_{SS}/\mu_{LL}$ (dimensionless)")
+def _text_colour(image, value) -> str:
+    """Black or white, whichever reads on the cell's colour (black on an empty, NaN cell)."""
+    if not np.isfinite(value):
+        return "black"
+    r, g, b, _ = image.cmap(image.norm(value))
+    return "white" if 0.299 * r + 0.587 * g + 0.114 * b < 0.5 else "black"
+
+
+def _heatmap(ax, fig, table, value, cbar_label, vmin=None, vmax=None, cmap="viridis", annotate=None,
+             axes=("drum_length", "contrast"), fontsize=7, norm=None):
+    """Heat map of ``value`` over the (x, y) ``axes``, each axis labelled with its name and unit;
+    ``annotate(row)`` (row: a cell's record, attributes by column name) gives each cell's text."""
+    x, y = axes
+    grid, xs, ys = _grid(table, value, axes)
+    limits = {"norm": norm} if norm is not None else {"vmin": vmin, "vmax": vmax}
+    image = ax.imshow(grid, origin="lower", aspect="auto", cmap=cmap, **limits)
+    ax.set_xticks(range(xs.size), _tick_labels(x, xs))
+    ax.set_yticks(range(ys.size), _tick_labels(y, ys))
+    ax.set_xlabel(phase_axis_label(x))
+    ax.set_ylabel(phase_axis_label(y))
     cbar = fig.colorbar(image, ax=ax)
     cbar.set_label(cbar_label)
     if annotate is not None:
-        lookup = {(float(row.drum_length), float(row.contrast)): row for row in table.itertuples(index=False)}
-        finite = grid[np.isfinite(grid)]
-        mid = 0.5 * (finite.min() + finite.max()) if finite.size else 0.0
-        for i, c in enumerate(contrasts):
-            for j, length in enumerate(lengths):
-                row = lookup.get((float(length), float(c)))
+        # records keep each column's dtype (n_seeds stays an int); SimpleNamespace takes any column name
+        lookup = {(r[x], r[y]): SimpleNamespace(**r) for r in table.to_dict("records")}
+        for i, yv in enumerate(ys):
+            for j, xv in enumerate(xs):
+                row = lookup.get((xv, yv))
                 if row is None:
-                    ax.text(j, i, "no runs", ha="center", va="center", fontsize=7, color="0.5")
+                    ax.text(j, i, "no runs", ha="center", va="center", fontsize=fontsize, color="0.5")
                     continue
-                colour = "white" if not np.isfinite(grid[i, j]) or grid[i, j] < mid else "black"
-                ax.text(j, i, annotate(row), ha="center", va="center", fontsize=7, color=colour)
-    return image
+                ax.text(j, i, annotate(row), ha="center", va="center", fontsize=fontsize,
+                        color=_text_colour(image, grid[i, j]))
+    return image, cbar
 
 
-def plot_phase_oscillation(table, path, title: str | None = None) -> Path:
-    """Heat map of the fraction of seeds oscillating over (drum length, contrast); cells annotated
-    with the fraction, the median period (rev) and the number of seeds."""
+def _over(axes) -> str:
+    return "" if tuple(axes) == ("drum_length", "contrast") else f" over {axes[0]} x {axes[1]}"
+
+
+def plot_phase_oscillation(table, path, title: str | None = None, axes=("drum_length", "contrast")) -> Path:
+    """Heat map of the fraction of seeds oscillating over the two ``axes`` (x, y; default drum
+    length x contrast, each labelled with its name and unit); cells annotated with the fraction,
+    the median period (rev) and the number of seeds."""
+    axes = _phase_axes(table, axes)
 
     def label(row):
         period = row.median_period_rotations
@@ -170,22 +254,25 @@ def plot_phase_oscillation(table, path, title: str | None = None) -> Path:
     fig = _figure(7.0, 5.0)
     ax = fig.add_subplot()
     _heatmap(ax, fig, table, "fraction_oscillating", "fraction of seeds oscillating (dimensionless)", 0, 1, "magma",
-             label)
-    ax.set_title(title or "oscillating bands: fraction of seeds")
+             label, axes=axes)
+    ax.set_title(title or f"oscillating bands: fraction of seeds{_over(axes)}")
     return _save(fig, path)
 
 
-def plot_phase_bands(table, path, title: str | None = None, convention: str | None = None) -> Path:
-    """Heat maps of the median numbers of S-bands and of L-bands over (drum length, contrast);
-    cells annotated with median [min-max] and the number of seeds. The title says which counting
-    convention the table holds: ``convention`` ("full" or "paper"), else the table's
-    ``attrs["convention"]`` (set by ``phase_bands``), else "full"."""
+def plot_phase_bands(table, path, title: str | None = None, convention: str | None = None,
+                     axes=("drum_length", "contrast")) -> Path:
+    """Heat maps of the median numbers of S-bands and of L-bands over the two ``axes`` (x, y;
+    default drum length x contrast); cells annotated with median [min-max] and the number of
+    seeds. The title says which counting convention the table holds: ``convention`` ("full" or
+    "paper"), else the table's ``attrs["convention"]`` (set by ``phase_bands``), else "full"."""
+    axes = _phase_axes(table, axes)
     convention = convention or table.attrs.get("convention", "full")
     if convention not in ("full", "paper"):
         raise ValueError(f"convention = {convention!r}; allowed: 'full', 'paper'")
     what = ("paper's convention: S-bands at the end caps not counted" if convention == "paper"
             else "every band counted, those at the end caps included")
     fig = _figure(12.0, 5.0)
+    fig.subplots_adjust(top=0.82, wspace=0.3)  # room for the two-line suptitle above the panel titles
     for k, species in enumerate(("s", "l")):
         ax = fig.add_subplot(1, 2, k + 1)
 
@@ -194,9 +281,41 @@ def plot_phase_bands(table, path, title: str | None = None, convention: str | No
             return f"{med:g} [{lo:g}-{hi:g}]\nn={row.n_seeds}"
 
         _heatmap(ax, fig, table, f"n_{species}_bands_median", f"median number of {species.upper()}-bands (bands)",
-                 cmap="viridis", annotate=label)
+                 cmap="viridis", annotate=label, axes=axes)
         ax.set_title(f"final {species.upper()}-bands (median over seeds)")
-    fig.suptitle((title or "number of bands in the final state") + f"\n({what})")
+    fig.suptitle((title or f"number of bands in the final state{_over(axes)}") + f"\n({what})")
+    return _save(fig, path)
+
+
+def plot_phase_cap_layer(table, path, title: str | None = None, axes=("drum_length", "contrast")) -> Path:
+    """Heat map of the mean volume share of S in the end caps' contact layer over the two ``axes``
+    (x, y), from ``phase_cap_layer``; each cell annotated with the caps called S, L and mixed
+    (two caps per run), the share and the number of seeds; the bed's own share (the value of a
+    mixed bed) is marked on the colour bar."""
+    axes = _phase_axes(table, axes)
+
+    def label(row):
+        share = row.cap_s_share_mean
+        s = f"share {share:.2f}" if np.isfinite(share) else "share: -"
+        text = f"S {row.n_caps_s} / L {row.n_caps_l} / mixed {row.n_caps_mixed}\n{s}\nn={row.n_seeds}"
+        return text + (f"\n({row.n_caps_none} caps not called)" if row.n_caps_none else "")
+
+    bed = np.asarray(table["cap_s_share_bed"], dtype=float) if "cap_s_share_bed" in table else np.array([])
+    bed = bed[np.isfinite(bed)]
+    ref = float(np.mean(bed)) if bed.size else None
+    # white = the bed's own share (what a mixed layer has), blue towards L, orange towards S
+    cmap = LinearSegmentedColormap.from_list("cap_share", [LARGE_COLOUR, "white", SMALL_COLOUR])
+    norm = TwoSlopeNorm(vcenter=ref, vmin=0.0, vmax=1.0) if ref is not None and 0 < ref < 1 else Normalize(0.0, 1.0)
+    fig = _figure(8.0, 5.5)
+    ax = fig.add_subplot()
+    cbar_label = "S volume share in the cap contact layer (dimensionless)"
+    if ref is not None:
+        cbar_label += f"\nblack line: the bed's share, {ref:.2f}"
+    _, cbar = _heatmap(ax, fig, table, "cap_s_share_mean", cbar_label, cmap=cmap, annotate=label, axes=axes,
+                       fontsize=6.5, norm=norm)
+    if ref is not None:
+        cbar.ax.axhline(ref, color="k", lw=1.5)
+    ax.set_title(title or f"end-cap layer{_over(axes)}\n(colour: S volume share; text: caps called S / L / mixed)")
     return _save(fig, path)
 
 

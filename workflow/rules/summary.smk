@@ -17,7 +17,8 @@ rule summarize:
 
 rule phase_diagrams:
     # Over the study's two phase axes (drum length x contrast for a product study; phase_axes of a
-    # sweep): fraction of seeds oscillating + median period; band counts. Not for named runs.
+    # sweep): fraction of seeds oscillating + median period; band counts; end-cap layer species.
+    # Not for named runs.
     input:
         "results/summary/runs.csv",
     params:
@@ -31,6 +32,10 @@ rule phase_diagrams:
                          caption="../report/phase_bands_table.rst", category="Summary"),
         bands_png=report("results/summary/phase_bands.png",
                          caption="../report/phase_bands.rst", category="Summary"),
+        cap_layer_csv=report("results/summary/phase_cap_layer.csv",
+                             caption="../report/phase_cap_layer_table.rst", category="Summary"),
+        cap_layer_png=report("results/summary/phase_cap_layer.png",
+                             caption="../report/phase_cap_layer.rst", category="Summary"),
     log:
         "results/logs/phase_diagrams.log",
     localrule: True

@@ -10,5 +10,7 @@ with study.log_to(snakemake.log[0]):  # noqa: F821
         oscillation_png=out.oscillation_png,
         bands_csv=out.bands_csv,
         bands_png=out.bands_png,
+        cap_layer_csv=out.cap_layer_csv,
+        cap_layer_png=out.cap_layer_png,
         axes=tuple(snakemake.params.axes),  # noqa: F821
     )

@@ -36,7 +36,7 @@ from .segregation import (
     delta_seg_series,
     slice_edges,
 )
-from .summary import phase_bands, phase_oscillation, runs_frame
+from .summary import phase_bands, phase_cap_layer, phase_oscillation, runs_frame
 
 __all__ = [
     "Band",
@@ -69,6 +69,7 @@ __all__ = [
     "open_run",
     "oscillation_from_dataset",
     "phase_bands",
+    "phase_cap_layer",
     "phase_oscillation",
     "radial_core_per_band",
     "radial_core_series",

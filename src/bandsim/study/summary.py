@@ -1,15 +1,17 @@
 """The study's tables and phase diagrams, from the runs' metrics.json files.
 
 runs.csv has one row per run (RUNS_COLUMNS, then the study's own sweep axes); the phase tables
-group it over the study's two phase axes (drum length x contrast for a product study).
+group it over the study's two phase axes (drum length x contrast for a product study, phase_axes
+of a sweep).
 """
 
 from __future__ import annotations
 
-import inspect
 import json
 import sys
 from pathlib import Path
+
+from ..atomic import writing
 
 # runs.csv columns, in order (docs/study.md describes each); a sweep study adds its axes after them.
 RUNS_COLUMNS = [
@@ -19,7 +21,7 @@ RUNS_COLUMNS = [
     "delta_seg_mixed", "delta_seg_ratio",
     "band_state", "n_s_bands", "n_l_bands", "n_s_bands_paper", "n_l_bands_paper",
     "wall_band_left", "wall_band_right", "band_min_width",
-    "cap_layer_left", "cap_layer_right", "cap_s_share_left", "cap_s_share_right",
+    "cap_layer_left", "cap_layer_right", "cap_s_share_left", "cap_s_share_right", "cap_s_share_bed",
     "oscillating", "oscillation_period_rotations", "oscillation_strength", "oscillation_threshold",
     "window_from_rev", "window_to_rev", "halves_phase_deg", "halves_correlation", "halves_out_of_phase",
     "radial_segregation", "radial_core_l_bands",
@@ -90,51 +92,49 @@ def write_runs_csv(metrics_paths, out_path):
     return df
 
 
-def _takes(fn, name: str) -> bool:
-    return name in inspect.signature(fn).parameters
+def _write_csv(table, path) -> None:
+    with writing(path) as tmp:
+        table.to_csv(tmp, index=False, float_format="%.6g")
 
 
-def write_phase_diagrams(runs_csv, oscillation_csv, oscillation_png, bands_csv, bands_png,
-                         axes=DEFAULT_PHASE_AXES) -> dict:
-    """Phase tables and heat maps over the two phase ``axes`` (default drum length x contrast).
+def _write_png(plot, table, path, **kwargs) -> None:
+    with writing(path) as tmp:
+        plot(table, tmp, **kwargs)
+
+
+def write_phase_diagrams(runs_csv, oscillation_csv, oscillation_png, bands_csv, bands_png, cap_layer_csv,
+                         cap_layer_png, axes=DEFAULT_PHASE_AXES) -> dict:
+    """Phase tables and heat maps over the two phase ``axes`` (x, y; default drum length x
+    contrast; any two columns of runs.csv, e.g. a sweep's mu_cap x fill_fraction).
 
     phase_oscillation: per cell n_seeds, n_runs, n_oscillating, fraction_oscillating,
     median_period_rotations (rev); phase_bands: n_seeds, n_runs and median/min/max of n_s_bands and
-    n_l_bands (bandsim.analysis.summary). Returns both DataFrames. Axes other than the default are
-    passed to the analysis and plots where they take ``axes``; until they do, the tables are made
-    over the axes renamed to the default columns (correct), and the figures say which axes they show."""
+    n_l_bands; phase_cap_layer: n_seeds, n_runs, the caps called S / L / mixed / not called, the
+    majority call and the mean S volume share of the cap layer beside the bed's
+    (bandsim.analysis.summary). Every file is written under a temporary name and renamed when
+    complete. Returns the three DataFrames by name."""
     import pandas as pd
 
-    from ..analysis import phase_bands, phase_oscillation
-    from ..plots import plot_phase_bands, plot_phase_oscillation
+    from ..analysis import phase_bands, phase_cap_layer, phase_oscillation
+    from ..plots import plot_phase_bands, plot_phase_cap_layer, plot_phase_oscillation
 
     axes = tuple(axes)
     df = pd.read_csv(runs_csv)
     n = len(df)
-    default = axes == DEFAULT_PHASE_AXES
-    tables = {}
-    for name, fn in (("phase_oscillation", phase_oscillation), ("phase_bands", phase_bands)):
-        if default:
-            tables[name] = fn(df)
-        elif _takes(fn, "axes"):
-            tables[name] = fn(df, axes=axes)
-        else:
-            renamed = df.drop(columns=list(DEFAULT_PHASE_AXES)).rename(columns=dict(zip(axes, DEFAULT_PHASE_AXES)))
-            tables[name] = fn(renamed).rename(columns=dict(zip(DEFAULT_PHASE_AXES, axes)))
-    for name, csv in (("phase_oscillation", oscillation_csv), ("phase_bands", bands_csv)):
-        Path(csv).parent.mkdir(parents=True, exist_ok=True)
-        tables[name].to_csv(csv, index=False, float_format="%.6g")
-    where = "" if default else f" over {axes[0]} x {axes[1]}"
-    for plot, table, path, title in (
-        (plot_phase_oscillation, tables["phase_oscillation"], oscillation_png,
-         f"oscillating bands: fraction of seeds ({n} runs){where}"),
-        (plot_phase_bands, tables["phase_bands"], bands_png, f"number of bands in the final state ({n} runs){where}"),
+    tables = {
+        "phase_oscillation": phase_oscillation(df, axes=axes),
+        "phase_bands": phase_bands(df, axes=axes),
+        "phase_cap_layer": phase_cap_layer(df, axes=axes),
+    }
+    for name, csv in (("phase_oscillation", oscillation_csv), ("phase_bands", bands_csv),
+                      ("phase_cap_layer", cap_layer_csv)):
+        _write_csv(tables[name], csv)
+    for plot, name, path, title in (
+        (plot_phase_oscillation, "phase_oscillation", oscillation_png, f"oscillating bands: fraction of seeds ({n} runs)"),
+        (plot_phase_bands, "phase_bands", bands_png, f"number of bands in the final state ({n} runs)"),
+        (plot_phase_cap_layer, "phase_cap_layer", cap_layer_png,
+         f"layer on the end caps in the final state ({n} runs, two caps each)\n"
+         "(colour: S volume share; text: caps called S / L / mixed)"),
     ):
-        if default:
-            plot(table, path, title=title)
-        elif _takes(plot, "axes"):
-            plot(table, path, title=title, axes=axes)
-        else:
-            shown = table.rename(columns=dict(zip(axes, DEFAULT_PHASE_AXES)))
-            plot(shown, path, title=f"{title}\n(placeholder axis labels: x = {axes[0]} x 100, y = {axes[1]})")
+        _write_png(plot, tables[name], path, title=title, axes=axes)
     return tables
