@@ -70,7 +70,7 @@ def profile_old(n_grains: int, steps: int = 2000, threads: int = 1) -> dict:
     numba.set_num_threads(threads)
 
     @njit(inline="always")
-    def _zero3(*args):
+    def _zero3(fn, nx, ny, nz, ux, uy, uz, ox, oy, oz, mu, gamma_t, dt, d_scale):
         return 0.0, 0.0, 0.0
 
     src = inspect.getsource(F.contact_pass.py_func)

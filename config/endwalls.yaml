@@ -5,16 +5,16 @@
 # diagrams are drawn over phase_axes. Run ids: mu_cap0.10_fill_fraction0.20_s1, ...
 #
 # At the paper's radius (9.6 cm) in a short drum (10 cm: room for one band between the caps),
-# 25 revolutions. Cost: 3,263 grains at 20 % fill, 5,709 at 35 %; 25 rev at dt_fraction 15 =
-# 6.3e5 steps; 6 runs, 1.76e10 particle-steps (0.81 core-hours): ~25 minutes on 2 cores at 6e6
-# particle-steps/s per thread, plus compilation and analysis.
+# 25 revolutions, two seeds, dt = t_c/10 (the full-size accuracy study, README). Cost: 3,263
+# grains at 20 % fill, 5,709 at 35 %; 25 rev at dt_fraction 10 = 4.2e5 steps; 12 runs,
+# 2.3e10 particle-steps: ~25 minutes on 2 cores at 7.5e6 particle-steps/s per thread.
 base: null
 
 sweep:
   mu_cap: [0.1, 0.5, 1.0]        # cap friction (both species)
   fill_fraction: [0.20, 0.35]
 phase_axes: [mu_cap, fill_fraction]
-seeds: [1]
+seeds: [1, 2]
 
 run:
   drum_radius: 0.096
@@ -24,7 +24,7 @@ run:
   mu_sw: 0.5
   mu_lw: 0.5
   caps_rotate: true              # false: caps at rest while the cylinder turns
-  dt_fraction: 15
+  dt_fraction: 10
   revolutions: 25
   sample_every_rev: 0.1
   slice_width: 0.0048            # m: R_L

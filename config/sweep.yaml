@@ -11,34 +11,28 @@ base: null
 # Adding a value to a list and rerunning runs only the new runs; changing a key under run:
 # reruns every run (and its analysis); changing run.threads or resources: reruns nothing.
 #
-# Why these values (reduced from the paper so that the study fits 60 minutes on 2 cores and still
-# segregates; to be confirmed by a measured run, whose wall time the README records):
-# - The paper's runs B/C (drum radius 9.6 cm, l = 40 cm, 13,000 grains, ~10^7 steps) cost
-#   ~1.3e11 particle-steps each: ~6 core-hours at 6e6 particle-steps/s. Far too big.
-# - Drum radius halved to 20 R_S = 4.8 cm: grains per cm of drum drop 4x; bands are about one to
-#   two drum diameters wide, so 10 cm and 20 cm drums should hold ~1 and ~2-3 bands (the paper's
-#   40 cm drum of radius 9.6 cm starts with 3 L-bands and 2 S-bands: the same l / R_d as 20 cm here).
-# - fill_fraction 0.30 (paper: 20-50 %; a fuller drum than the 20 % default gives a thicker
-#   flowing layer and a well-formed radial core, from which the bands grow).
-# - dt_fraction 15 (dt = t_c/15 = 7.97e-5 s instead of the paper's t_c/30): 2x fewer steps. The
-#   accuracy study (README, "Speed against error") measured at N_dt = 15: restitution within
-#   0.22 %, contact time within 0.43 %, oblique impacts within 0.16 % of the impact speed, and
-#   angle of repose, radial segregation and Delta_seg indistinguishable from N_dt = 60 (4 seeds).
-# - 50 revolutions (~1.26e6 steps): the paper sees radial segregation after a few rotations and
-#   bands "shortly after the rotation starts"; runs B/C reach their first plateau of Delta_seg
-#   within a few tens of revolutions (their merging, at ~75 rev, is out of reach here).
-# - slice_width 5 mm (~R_L): 20 and 40 slices, so the 2-slice minimum band width is 1 cm.
-# - sample_every_rev 0.25: 161 samples; the oscillation test (first 20 % skipped) can resolve
-#   periods from 0.5 to ~16 revolutions.
-# Cost (bandsim.study.estimate_resources, printed by snakemake at start):
-#   l = 10 cm: 1088 S + 136 L = 1224 grains; l = 20 cm: 2175 S + 272 L = 2447 grains
-#   steps per run: 1.255e6 rotating + 2.5e4 settling (2 s assumed)
-#   total: 4 x (1224 + 2447) x 1.28e6 = 1.88e10 particle-steps = 3130 core-seconds at
-#   6e6/s/thread: ~26 minutes with two single-thread runs at a time, plus compile and analysis.
-#   That leaves ~2x margin to the 60-minute budget for a lower throughput on small beds.
-
+# Why these values (chosen by measurement, issue 13; the README records the wall time):
+# - The paper's radius (9.6 cm) and fill (20 %): in a drum of half the radius only end-wall
+#   segregation appeared (the earlier default study). At full size the paper's runs B and C
+#   (config/reproduce.yaml, README) form 3 L-bands and 2 S-bands within 10 revolutions.
+# - Drum lengths 20 and 40 cm: 6,525 and 13,050 grains; the 40 cm drum is runs B and C's (3 L + 2 S
+#   by revolution 10), the 20 cm one has room for fewer bands.
+# - Contrasts 0.5 (run C: mu_SS = 0.3, mu_LL = 0.6) and 1.0 (mu_SS = mu_LL = 0.6), both with run C's
+#   walls (mu_SW = mu_LW = 0.5): the contrast is then the only difference between the two rows.
+# - dt_fraction 10 (dt = t_c/10): the full-size accuracy study (config/accuracy_full.yaml) found
+#   no difference from t_c/60 in the angle of repose, radial index or Delta_seg at 9.6 cm, with
+#   contact errors of 0.35 % in e and 0.8 % in t_c.
+# - 28 revolutions: enough for the first band pattern (reached by ~10 rev in runs B and C), and
+#   the most that fits the 60-minute budget on 2 cores; the oscillation test (first 20 % skipped)
+#   then covers periods up to ~5.5 revolutions (4 cycles in the window).
+# - slice_width R_L = 4.8 mm (83 and 42 slices), sampled every 0.1 revolution: the analysis's
+#   detection rates (docs/analysis.md) are best at that sampling.
+# Cost (bandsim.study.estimate_resources, printed by snakemake at start): 4 x (6,525 + 13,050)
+# grains x 4.7e5 steps = 3.7e10 particle-steps: ~46 minutes with two single-thread runs at a time
+# at the 6.8e6 particle-steps/s each measured with two runs side by side, plus compilation and
+# analysis.
 # Drum lengths l to sweep (m, 0 < l <= 5). The paper: 0.4 to 2.5 m.
-drum_lengths: [0.10, 0.20]
+drum_lengths: [0.20, 0.40]
 
 # Friction contrasts mu_SS / mu_LL to sweep (0 < contrast <= 10); mu_SS = contrast x run.mu_ll,
 # mu_SL = (mu_SS + mu_LL) / 2 unless run.mu_sl is set. 1.0 = equal friction (run B: no
@@ -57,15 +51,15 @@ run:
   mu_sw: 0.5               # small-wall friction [0.5]; run C: 0.5
   mu_lw: 0.5               # large-wall friction [0.5]; run C: 0.5
   # mu_sl: null            # small-large friction [null -> (mu_ss + mu_ll) / 2]
-  drum_radius: 0.048       # drum radius R_d, m [null -> 40 R_S = 0.096 m]; here 20 R_S
-  fill_fraction: 0.30      # share of the drum volume taken by the settled bed, 0.1-0.5 [0.20]
+  drum_radius: 0.096       # drum radius R_d, m [null -> 40 R_S = 0.096 m]: the paper's
+  fill_fraction: 0.20      # share of the drum volume taken by the settled bed, 0.1-0.5 [0.20]
   # n_grains: null         # total grains; when set it overrides fill_fraction [null]
   rotation_rate: 0.5       # revolutions per second [0.5]
-  revolutions: 50          # revolutions simulated after the bed has settled [2]
-  sample_every_rev: 0.25   # sampling interval of c_s(z, t), revolutions [0.1]
-  dt_fraction: 15          # time step dt = (shortest collision time) / dt_fraction, >= 5 [30];
-                           # 15: contact errors < 0.5 %, drum statistics unchanged (README, accuracy)
-  slice_width: 0.005       # axial slice width, m [null -> 2 R_L = 9.6 mm]
+  revolutions: 28          # revolutions simulated after the bed has settled [2]
+  sample_every_rev: 0.1    # sampling interval of c_s(z, t), revolutions [0.1]
+  dt_fraction: 10          # time step dt = (shortest collision time) / dt_fraction, >= 5 [30];
+                           # 10: contact errors < 1 %, drum statistics unchanged at 9.6 cm (README)
+  slice_width: 0.0048      # axial slice width, m [null -> 2 R_L = 9.6 mm]: R_L
   threads: 1               # Numba threads per run (= SLURM cpus-per-task) [1]; 2 cores here:
                            # two single-thread runs at a time beat one two-thread run.
   # Also available, with the paper's defaults: r_small (2.4e-3 m), r_large (null -> 2 R_S),
@@ -82,7 +76,7 @@ run:
 # settle_time_s / dt) / (throughput_per_thread x threads) / 60); mem_mb = mem_base_mb +
 # N x (mem_per_grain_kb + 0.1 x threads) / 1024. Both double on each retry.
 resources:
-  throughput_per_thread: 6.0e+6   # engine throughput, particle-steps per second per thread
+  throughput_per_thread: 6.8e+6   # engine throughput, particle-steps per second per thread
   safety_factor: 2.0              # margin on the runtime estimate (>= 1)
   settle_time_s: 2.0              # simulated settling time assumed before rotation starts (s)
   min_runtime_min: 10             # floor of the runtime estimate (minutes)

@@ -12,6 +12,7 @@ from wfhelpers import NEEDS_SNAKEMAKE, copy_workflow, finish, start
 from bandsim import accuracy
 
 TINY = {
+    "name": "tiny",  # results/accuracy/tiny/
     "base": {"n_grains": 250, "drum_radius": 0.036, "drum_length": 0.04, "fill_fraction": 0.25,
              "revolutions": 0.4, "sample_every_rev": 0.1, "slice_width": 0.005,
              "max_overlap": 0.3},  # a fixed bound, which the softest setting exceeds
@@ -31,7 +32,8 @@ def test_accuracy_target_on_reduced_setting(tmp_path):
     cfg.write_text(yaml.safe_dump(TINY))
     rc, out = finish(start(["accuracy", "--cores", "2", "--config", "accuracy=config/accuracy_tiny.yaml"], root), 600)
     assert rc == 0, out[-4000:]
-    table = pd.read_csv(root / "results" / "accuracy" / "speed_vs_error.csv")
+    out_dir = root / "results" / "accuracy" / "tiny"
+    table = pd.read_csv(out_dir / "speed_vs_error.csv")
     assert list(table.setting) == ["ndt10", "ndt20", "ndt20_skin0.8", "ndt20_stiff0.05"]
     ok = table[table.status == "ok"]
     assert set(ok.setting) == {"ndt10", "ndt20", "ndt20_skin0.8"}
@@ -41,7 +43,7 @@ def test_accuracy_target_on_reduced_setting(tmp_path):
     r10, r20 = table.set_index("setting").loc["ndt10"], table.set_index("setting").loc["ndt20"]
     assert r10.e_rel_error > r20.e_rel_error and r10.contact_time_rel_error > r20.contact_time_rel_error
     # the table's means and differences are those of the per-seed runs (recomputed here)
-    runs = {s: [json.loads((root / "results" / "accuracy" / "drum" / f"{s}_s{k}.json").read_text()) for k in (1, 2)]
+    runs = {s: [json.loads((out_dir / "drum" / f"{s}_s{k}.json").read_text()) for k in (1, 2)]
             for s in ("ndt10", "ndt20")}
     for metric in ("surface_angle_deg", "radial_segregation", "delta_seg_mean"):
         means = {s: np.mean([r[metric] for r in rows]) for s, rows in runs.items()}
@@ -49,9 +51,9 @@ def test_accuracy_target_on_reduced_setting(tmp_path):
         assert r10[f"{metric}_diff"] == pytest.approx(means["ndt10"] - means["ndt20"], rel=1e-9, abs=1e-12)
     bad = table.set_index("setting").loc["ndt20_stiff0.05"]
     assert bad.status == "unstable" and bad.n_unstable == 2
-    row = json.loads((root / "results" / "accuracy" / "drum" / "ndt20_stiff0.05_s1.json").read_text())
+    row = json.loads((out_dir / "drum" / "ndt20_stiff0.05_s1.json").read_text())
     assert row["status"] == "unstable" and "overlap" in row["error"]
-    img = mpimg.imread(root / "results" / "accuracy" / "speed_vs_error.png")
+    img = mpimg.imread(out_dir / "speed_vs_error.png")
     assert img.shape[0] > 300 and img[..., :3].std() > 0.01
 
 

@@ -116,8 +116,10 @@ def test_default_study_fits_the_budget_and_smoke_is_tiny():
     sw = default.sweep
     assert len(sw["drum_lengths"]) >= 2 and len(sw["seeds"]) >= 2 and 1.0 in sw["contrasts"]
     cost = default.total_cost()
-    # two cores, 60 minutes, at the nominal throughput with at least a 1.5x margin
-    assert cost["core_seconds"] / 2 < 3600 / 1.5, cost
+    # two cores, 60 minutes: at the throughput measured with two runs side by side, the
+    # simulations leave at least 5 minutes for compilation, filling and analysis (the measured
+    # wall time of the whole study is in the README)
+    assert cost["core_seconds"] / 2 < 3600 - 300, cost
     smoke = study.Study.from_file(REPO / "config" / "smoke.yaml")
     grains = [smoke.estimate(r)["n_grains"] for r in smoke.ids]
     assert 200 <= min(grains) and max(grains) <= 600

@@ -14,7 +14,7 @@ Method (docs/crosscheck.md):
   bandsim (implicit friction), bandsim_explicit (`friction_solver: explicit`, skipped with a
   message while the config does not know the key), lammps (in.drum.template), lammps_resolved
   (LAMMPS at the resolved dt), bandsim_resolved (bandsim at it) and others listed by --variants /
-  --resolved-variants (bandsim_sweeps3: `friction_sweeps: 3`; lammps_unclipped: no limit_damping).
+  --resolved-variants (lammps_unclipped: no limit_damping).
 - Every variant writes one run file in bandsim's schema (docs/schema.md): cs, cl per slice,
   kinetic_energy, radial_segregation and surface_angle, all from bandsim.observe's functions
   (and System.kinetic_energy) on the positions and velocities, for LAMMPS from a dump every
@@ -55,7 +55,6 @@ import lmpdrum  # noqa: E402
 VARIANTS = {
     "bandsim": ("bandsim", {}, "base"),
     "bandsim_explicit": ("bandsim", {"friction_solver": "explicit"}, "base"),
-    "bandsim_sweeps3": ("bandsim", {"friction_sweeps": 3}, "base"),
     "bandsim_resolved": ("bandsim", {}, "resolved"),
     "bandsim_explicit_resolved": ("bandsim", {"friction_solver": "explicit"}, "resolved"),
     "lammps": ("lammps", {}, "base"),
@@ -66,7 +65,7 @@ LAMMPS_ONLY_KEYS = ("limit_damping",)
 # pairs of variants compared (when both ran), in the order of the table
 COMPARISONS = [
     ("bandsim", "lammps"), ("bandsim_explicit", "lammps"), ("bandsim", "bandsim_explicit"),
-    ("bandsim_sweeps3", "bandsim"), ("lammps_unclipped", "lammps"),
+    ("lammps_unclipped", "lammps"),
     ("lammps_resolved", "lammps"), ("bandsim", "lammps_resolved"),
     ("bandsim_explicit", "lammps_resolved"), ("bandsim_resolved", "lammps_resolved"),
     ("bandsim_explicit_resolved", "lammps_resolved"), ("bandsim_resolved", "bandsim"),
