@@ -5,16 +5,17 @@
 # diagrams are drawn over phase_axes. Run ids: mu_cap0.10_fill_fraction0.20_s1, ...
 #
 # At the paper's radius (9.6 cm) in a short drum (10 cm: room for one band between the caps),
-# 25 revolutions, two seeds, dt = t_c/10 (the full-size accuracy study, README). Cost: 3,263
-# grains at 20 % fill, 5,709 at 35 %; 25 rev at dt_fraction 10 = 4.2e5 steps; 12 runs,
-# 2.3e10 particle-steps: ~25 minutes on 2 cores at 7.5e6 particle-steps/s per thread.
+# 25 revolutions, dt = t_c/10 (the full-size accuracy study, README). Cost: 3,263 grains at 20 %
+# fill, 5,709 at 35 %; 25 rev at dt_fraction 10 = 4.2e5 steps; 6 runs per seed, 1.1e10
+# particle-steps per seed: ~14 minutes on 2 cores at 6.8e6 particle-steps/s per thread. Each run
+# calls both caps (two measurements per cell); add seeds (seeds: [1, 2]) for more.
 base: null
 
 sweep:
   mu_cap: [0.1, 0.5, 1.0]        # cap friction (both species)
   fill_fraction: [0.20, 0.35]
 phase_axes: [mu_cap, fill_fraction]
-seeds: [1, 2]
+seeds: [1]
 
 run:
   drum_radius: 0.096

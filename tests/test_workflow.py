@@ -202,18 +202,26 @@ def test_paper_runs_dry_run_with_cluster_resources(tmp_path):
 
 
 def test_partial_configfile_is_layered_on_the_default_study(tmp_path):
-    """A --configfile without `base:` changes only what it names: the default study's drum radius
-    and lengths stay (they used to fall back to the engine's 9.6 cm and four times the grains)."""
+    """A --configfile without `base:` changes only what it names: the default study's lengths and
+    run keys stay (they used to fall back to the engine's defaults: another dt, mu_LL, slices)."""
     root = copy_workflow(tmp_path / "wf")
     write_yaml({"seeds": [7], "run": {"revolutions": 3}}, root / "config" / "partial.yaml")
-    target = "results/runs/L10cm_c0.50_s7/config.yaml"
+    sweep = yaml.safe_load((root / "config" / "sweep.yaml").read_text())
+    default = sweep["run"]
+    length_cm = round(100 * sweep["drum_lengths"][0])
+    target = f"results/runs/L{length_cm}cm_c{sweep['contrasts'][0]:.2f}_s7/config.yaml"
     rc, out = snakemake([target, "--cores", "1", "--configfile", "config/partial.yaml"], root)
     assert rc == 0, out[-4000:]
     assert "layered on" in out and "sweep.yaml" in out
     cfg = yaml.safe_load((root / target).read_text())
-    default = yaml.safe_load((root / "config" / "sweep.yaml").read_text())["run"]
-    assert cfg["drum_radius"] == default["drum_radius"] == 0.048 and cfg["revolutions"] == 3
-    assert cfg["seed"] == 7 and cfg["fill_fraction"] == default["fill_fraction"]
+    engine = RunConfig()
+    # keys where the default study differs from the engine's defaults: they must be the study's
+    for key in ("dt_fraction", "mu_ll", "slice_width", "revolutions"):
+        assert default[key] != getattr(engine, key), key
+    assert cfg["dt_fraction"] == default["dt_fraction"] and cfg["mu_ll"] == default["mu_ll"]
+    assert cfg["slice_width"] == default["slice_width"] and cfg["revolutions"] == 3
+    assert cfg["seed"] == 7 and cfg["drum_radius"] == default["drum_radius"]
+    assert cfg["drum_length"] == sweep["drum_lengths"][0]
 
 
 def test_broken_accuracy_settings_stop_only_the_accuracy_target(tmp_path):
@@ -229,7 +237,8 @@ def test_broken_accuracy_settings_stop_only_the_accuracy_target(tmp_path):
 def test_sweep_of_other_keys_dry_runs(tmp_path):
     root = copy_workflow(tmp_path / "wf")
     st = study.Study.from_file(root / "config" / "endwalls.yaml")
-    assert st.phase_axes == ("mu_cap", "fill_fraction") and len(st.ids) == 6
+    seeds = yaml.safe_load((root / "config" / "endwalls.yaml").read_text())["seeds"]
+    assert st.phase_axes == ("mu_cap", "fill_fraction") and len(st.ids) == 3 * 2 * len(seeds)
     rc, out = snakemake(["-n", "--configfile", "config/endwalls.yaml"], root)
     assert rc == 0, out[-4000:]
     assert jobs_of(out, "simulate") == set(st.ids) and job_counts(out)["phase_diagrams"] == 1
