@@ -1,29 +1,36 @@
 """Throughput of the rotating drum: `bandsim bench` at N ~ 3,000, 13,000 and 50,000 grains,
 with 1 and 2 threads, printed as a table (particle-steps per second of the timed rotating phase).
 
-    python benchmarks/throughput.py [--steps 2000] [--grains 3000 13000 50000] [--threads 1 2]
+    python benchmarks/throughput.py [--steps 2000] [--grains 3000 13000 50000] [--threads 1 2] [--profile]
 
-Each point runs in its own process (`bandsim bench --json`), one after the other, so the timings
-never overlap. Run it on an otherwise idle machine.
+Each drum size is settled once (on every thread Numba has: untimed, and the thread count
+changes no bit), then timed at each thread count in turn on that bed, so the thread counts are
+compared on the same grains; the timings never overlap. --profile adds the time per kernel
+(`bandsim bench --profile`) on the same beds. Run it on an otherwise idle machine.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
 
 
-def bench_point(grains: int, threads: int, steps: int, dt_fraction: float | None) -> dict:
-    cmd = [sys.executable, "-m", "bandsim.cli", "bench", "--grains", str(grains), "--steps",
-           str(steps), "--threads", str(threads), "--json"]
-    if dt_fraction is not None:
-        cmd += ["--dt-fraction", str(dt_fraction)]
-    out = subprocess.run(cmd, capture_output=True, text=True, check=True,
-                         env=dict(os.environ, NUMBA_NUM_THREADS=str(max(threads, 1))))
-    return json.loads(out.stdout)
+def bench_size(grains: int, threads: list[int], steps: int, dt_fraction: float | None,
+               with_profile: bool) -> tuple[list[dict], list[dict]]:
+    """One settled bed of ``grains``, timed (and profiled) at each thread count in turn."""
+    from bandsim import bench
+
+    extra = {} if dt_fraction is None else {"dt_fraction": dt_fraction}
+    cfg = bench.bench_config(grains, threads=max(threads), **extra)
+    system, setup = bench.rotating_bed(cfg)
+    rows, profiles = [], []
+    for t in threads:
+        c = cfg.replace(threads=t)
+        rows.append(dict(bench.bench(c, steps, system=system), setup_wall_s=setup))
+        if with_profile:
+            profiles.append(bench.profile(c, steps, system=system))
+    return rows, profiles
 
 
 def main(argv=None) -> int:
@@ -32,22 +39,31 @@ def main(argv=None) -> int:
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--dt-fraction", type=float, default=None)
+    p.add_argument("--profile", action="store_true",
+                   help="also time each part of a step (bandsim bench --profile) on the same beds")
     p.add_argument("--json", help="also write the rows to this JSON file")
     args = p.parse_args(argv)
     rows = []
     print(f"{'grains':>8} {'threads':>7} {'steps':>6} {'dt (s)':>10} {'wall (s)':>9} {'particle-steps/s':>17} {'speed-up':>8}")
+    profiles = []
     for n in args.grains:
         base = None
-        for t in args.threads:
-            r = bench_point(n, t, args.steps, args.dt_fraction)
+        size_rows, size_profiles = bench_size(n, args.threads, args.steps, args.dt_fraction, args.profile)
+        profiles += size_profiles
+        for t, r in zip(args.threads, size_rows):
             base = base or r["particle_steps_per_s"]
             r["speedup_vs_first"] = r["particle_steps_per_s"] / base
             rows.append(r)
             print(f"{r['n_grains']:>8} {t:>7} {r['steps']:>6} {r['dt']:>10.3g} {r['wall_s']:>9.2f} "
                   f"{r['particle_steps_per_s']:>17.3g} {r['speedup_vs_first']:>8.2f}", flush=True)
+    if args.profile:
+        from bandsim.bench import format_profile
+
+        for p in profiles:
+            print(format_profile(p), flush=True)
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=2)
+            json.dump({"throughput": rows, "profiles": profiles} if args.profile else rows, fh, indent=2)
     return 0
 
 

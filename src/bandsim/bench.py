@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import time
 
+import numba
 import numpy as np
 
 from .params import RunConfig
@@ -26,18 +28,33 @@ def bench_config(n_grains: int, threads: int = 1, **overrides) -> RunConfig:
     return base.replace(drum_length=length, n_grains=n_grains)
 
 
+def rotating_bed(cfg: RunConfig, warmup: int = 200):
+    """A settled bed of ``cfg``, rotating for ``warmup`` steps: (System, setup wall time in s)."""
+    return _rotating(cfg, warmup)
+
+
 def _rotating(cfg: RunConfig, warmup: int):
+    # The untimed fill and settling use every thread Numba has (the thread count changes no
+    # bit); the warm-up and the timed steps run on cfg.threads.
     t0 = time.perf_counter()
-    system = prepare(cfg)
+    settle_threads = max(cfg.threads, min(numba.config.NUMBA_NUM_THREADS, os.cpu_count() or 1))
+    system = prepare(cfg.replace(threads=settle_threads))
+    system.threads = cfg.threads
     setup = time.perf_counter() - t0
     system.omega_drum = cfg.omega_drum
     system.run(warmup)
     return system, setup
 
 
-def bench(cfg: RunConfig, steps: int, warmup: int = 200) -> dict:
-    """Settle a bed, start rotation, run ``warmup`` steps, then time ``steps`` steps."""
-    system, setup = _rotating(cfg, warmup)
+def bench(cfg: RunConfig, steps: int, warmup: int = 200, system=None) -> dict:
+    """Settle a bed, start rotation, run ``warmup`` steps, then time ``steps`` steps. With
+    ``system`` (a rotating bed of ``cfg``, e.g. from ``rotating_bed``) no new bed is made: it runs
+    ``warmup`` steps on cfg.threads and is timed as it stands (setup_wall_s is then 0)."""
+    if system is None:
+        system, setup = _rotating(cfg, warmup)
+    else:
+        system.threads, setup = cfg.threads, 0.0
+        system.run(warmup)
     rebuilds = system.rebuilds
     t0 = time.perf_counter()
     system.run(steps)
@@ -78,7 +95,7 @@ def _best(fn, calls: int, repeats: int = 5) -> float:
     return best
 
 
-def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200) -> dict:
+def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None) -> dict:
     """Where a step's time goes, on a settled rotating bed.
 
     First ``steps`` real steps are timed (rebuilds and all) and the rebuilds counted. Then the
@@ -88,12 +105,18 @@ def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200) -> dict:
     difference is the friction solve); the kick pass (gravity, kick-drift); the three parts of a
     rebuild (cell sort, list search, the rest: friction memory carried over, blocks, wall flags);
     one sample of the observables. Costs per step are in ns per grain, rebuilds amortised over
-    the measured rebuild interval and sampling over the sampling interval."""
+    the measured rebuild interval and sampling over the sampling interval. ``system``: a
+    rotating bed of ``cfg`` to profile instead of a new one."""
     from .kernels import neighbours as nb
     from .kernels import step as st
     from .kernels.contact import FRICTION_NONE
 
-    s, _ = _rotating(cfg, warmup)
+    if system is None:
+        s, _ = _rotating(cfg, warmup)
+    else:  # a rotating bed of cfg, as in bench()
+        s = system
+        s.threads = cfg.threads
+        s.run(warmup)
     n = s.n
     rebuilds = s.rebuilds
     t0 = time.perf_counter()
