@@ -50,8 +50,34 @@ def new_calls(path: str, window=None) -> dict:
                                   "n_s_bands_paper", "n_l_bands_paper", "cap_layer_left", "cap_layer_right")}
 
 
+def _cut(paths: list[str], window, tmp: str) -> list[str]:
+    """Copies of the run files holding only the samples inside ``window`` (rev): the old analysis
+    has no window option, it analyses the whole record after its first 20 %."""
+    import xarray as xr
+
+    out = []
+    for k, path in enumerate(paths):
+        with xr.open_dataset(path) as ds:
+            rot = ds["rotation"].values
+            lo = -float("inf") if window[0] is None else window[0]
+            hi = float("inf") if window[1] is None else window[1]
+            part = ds.isel(time=(rot >= lo) & (rot <= hi)).load()
+        dst = os.path.join(tmp, f"{k}.nc")
+        part.to_netcdf(dst)
+        out.append(dst)
+    return out
+
+
 def table(paths: list[str], old_src: str, window=None) -> pd.DataFrame:
-    old = old_calls(paths, old_src)
+    if window is None:
+        old = old_calls(paths, old_src)
+    else:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            cut = _cut(paths, window, tmp)
+            by_cut = old_calls(cut, old_src)
+            old = {path: by_cut[c] for path, c in zip(paths, cut)}
     rows = []
     for path in paths:
         o, n = old[path], new_calls(path, window)
@@ -77,8 +103,9 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", help="run files (netCDF, docs/schema.md)")
     p.add_argument("--old-src", required=True, help="src/ of a checkout of the analysis before issue 10")
-    p.add_argument("--from", dest="t0", type=float, help="new analysis: window start (rev)")
-    p.add_argument("--to", dest="t1", type=float, help="new analysis: window end (rev)")
+    p.add_argument("--from", dest="t0", type=float, help="window start (rev); the old analysis gets the "
+                   "samples inside the window and skips its first 20 %%, as it always did")
+    p.add_argument("--to", dest="t1", type=float, help="window end (rev)")
     p.add_argument("--out", help="CSV to write (else printed as markdown)")
     a = p.parse_args(argv)
     window = (a.t0, a.t1) if a.t0 is not None or a.t1 is not None else None
