@@ -122,60 +122,26 @@ def variant_config(args, scene: Scene, seed: int, variant: str):
 
 
 # ---- observables (the same functions for both codes) ---------------------------------------
-def cap_gap_counts(z, radius, species, cfg):
-    """(cap_cs, cap_cl), each (2, n_gap) int32: beads by surface gap to the left cap (g = z - R)
-    and to the right cap (g = l - z - R), bins R_S/4 wide from 0 to 2 R_L, g < 0 in the first
-    bin (schema version 2, docs/schema.md)."""
-    width = cfg.r_small / 4.0
-    nbin = int(round(2.0 * cfg.R_L / width))
-    out = np.zeros((2, 2, nbin), dtype=np.int32)  # species, cap, gap
-    for cap, gap in enumerate((z - radius, cfg.drum_length - z - radius)):
-        idx = np.floor(np.maximum(gap, 0.0) / width).astype(np.int64)
-        ok = idx < nbin
-        for sp in (0, 1):
-            sel = ok & (species == sp)
-            out[sp, cap] = np.bincount(idx[sel], minlength=nbin)[:nbin]
-    return out[0], out[1]
+# Both codes' samples go through bandsim.runner.Recorder, the recorder of every bandsim run: the
+# same observables (bandsim.observe) and the same run-file schema. A LAMMPS frame is handed to it
+# as a `Frame` with the attributes the recorder reads.
+class Frame:
+    """One LAMMPS dump frame as the recorder sees a System: positions (grain-id order), radius,
+    species, time and the kinetic energy of the frame's velocities and spins."""
+
+    def __init__(self, time_s, pos, radius, species, kinetic_energy):
+        self.time, self.pos, self.radius, self.species = time_s, pos, radius, species
+        self._ke = kinetic_energy
+
+    def kinetic_energy(self) -> float:
+        return self._ke
+
+    def by_id(self, array):
+        return array
 
 
-def gap_centres(cfg) -> np.ndarray:
-    width = cfg.r_small / 4.0
-    nbin = int(round(2.0 * cfg.R_L / width))
-    return (np.arange(nbin) + 0.5) * width
-
-
-def sample(pos, radius, species, cfg, edges, kinetic_energy: float) -> dict:
-    from bandsim.observe import axial_counts, radial_segregation, surface_angle
-
-    cs, cl = axial_counts(pos[:, 2], species, edges)
-    cap_cs, cap_cl = cap_gap_counts(pos[:, 2], radius, species, cfg)
-    return dict(cs=cs, cl=cl, kinetic_energy=kinetic_energy,
-                radial_segregation=radial_segregation(pos, species),
-                surface_angle=surface_angle(pos, radius, 2.0 * cfg.R_L),
-                cap_cs=cap_cs, cap_cl=cap_cl)
-
-
-def make_run_dataset(cfg, times, rows, extra: dict):
-    """A run file (docs/schema.md) from the samples, plus cap_cs/cap_cl (schema version 2)."""
-    from bandsim.observe import slice_edges
-    from bandsim.store import make_dataset
-
-    edges = slice_edges(cfg.drum_length, cfg.slice_width_m)
-    times = np.asarray(times, dtype=float)
-    col = {k: np.array([r[k] for r in rows]) for k in rows[0]}
-    attrs = dict(n_small=cfg.n_small, n_large=cfg.n_large, dt=cfg.dt,
-                 collision_time=cfg.collision_time, **extra)
-    ds = make_dataset(times, times * cfg.rotation_rate, 0.5 * (edges[1:] + edges[:-1]), col["cs"],
-                      col["cl"], col["kinetic_energy"], col["radial_segregation"],
-                      col["surface_angle"], cfg.resolved(), attrs)
-    gap = gap_centres(cfg)
-    ds = ds.assign_coords(cap=("cap", np.array([0, 1], dtype=np.int32),
-                               {"long_name": "end cap: 0 at z = 0, 1 at z = l"}),
-                          gap=("gap", gap, {"units": "m", "long_name": "surface gap to the cap, bin centre"}))
-    for name, sp in (("cap_cs", "small"), ("cap_cl", "large")):
-        ds[name] = (("time", "cap", "gap"), col[name].astype(np.int32),
-                    {"units": "1", "long_name": f"{sp} beads by surface gap to each end cap"})
-    return ds
+def run_attrs(cfg, extra: dict) -> dict:
+    return dict(n_small=cfg.n_small, n_large=cfg.n_large, dt=cfg.dt, collision_time=cfg.collision_time, **extra)
 
 
 def _write(ds, path: Path):
@@ -187,38 +153,30 @@ def _write(ds, path: Path):
 # ---- bandsim ---------------------------------------------------------------------------------
 def run_bandsim(cfg, bed: dict, extra: dict):
     """The rotating phase from ``bed``, sampled every sample_every_rev (as runner.simulate)."""
-    from bandsim.observe import slice_edges
-    from bandsim.runner import steps_per_sample
+    from bandsim.runner import Recorder
     from bandsim.system import SimulationError, System
 
     system = System.from_config(cfg, bed["pos"], bed["radius"], bed["species"],
                                 vel=bed["vel"], omega=bed["omega"])
     system.omega_drum = cfg.omega_drum
-    edges = slice_edges(cfg.drum_length, cfg.slice_width_m)
-    per = steps_per_sample(cfg)
+    recorder = Recorder(cfg)
     n_samples = int(math.floor(cfg.revolutions / cfg.sample_every_rev + 1e-9))
-    times, rows = [], []
-
-    def take():
-        times.append(system.time)
-        rows.append(sample(system.pos, system.radius, system.species, cfg, edges, system.kinetic_energy()))
-
-    take()
+    recorder.sample(system)
     stop = ""
     t0 = time.perf_counter()
     for _ in range(n_samples):
         try:
-            system.run(per)
+            system.run(recorder.per_sample)
         except SimulationError as exc:
             stop = str(exc)
             break
-        take()
+        recorder.sample(system)
     wall = time.perf_counter() - t0
     extra = dict(extra, steps=system.steps, rotation_wall_time_s=wall,
                  particle_steps_per_s=system.n * system.steps / wall if wall > 0 else 0.0,
-                 worst_overlap=system.worst_overlap, complete=int(not stop), stop_reason=stop,
+                 worst_overlap=system.worst_overlap,
                  friction_solver=str(getattr(cfg, "friction_solver", "implicit")))
-    return make_run_dataset(cfg, times, rows, extra)
+    return recorder.dataset(system, run_attrs(cfg, extra), complete=not stop, stop_reason=stop)
 
 
 def bandsim_child_main(spec_path: str) -> int:
@@ -261,8 +219,7 @@ def _child(kind: str, spec: dict, workdir: Path, name: str) -> str:
 # ---- LAMMPS ----------------------------------------------------------------------------------
 def run_lammps_variant(cfg, bed: dict, workdir: Path, name: str, extra: dict, limit_damping=True):
     """LAMMPS from ``bed`` with a dump every sample; the dump converted into a run Dataset."""
-    from bandsim.observe import slice_edges
-    from bandsim.runner import steps_per_sample
+    from bandsim.runner import Recorder, steps_per_sample
     from bandsim.system import System
 
     per = steps_per_sample(cfg)
@@ -278,23 +235,22 @@ def run_lammps_variant(cfg, bed: dict, workdir: Path, name: str, extra: dict, li
     loop = lmpdrum.loop_times(log)[-1]
     n = len(bed["radius"])
     ke_system = System.from_config(cfg, bed["pos"], bed["radius"], bed["species"])  # grain-id order
-    edges = slice_edges(cfg.drum_length, cfg.slice_width_m)
     radius = np.asarray(bed["radius"], float)
-    times, rows = [], []
+    species = np.asarray(bed["species"])
+    recorder = Recorder(cfg)
     for step, a in lmpdrum.read_dump(dump, n):
-        if not np.array_equal(a[:, 1].astype(np.int64) - 1, bed["species"]):
+        if not np.array_equal(a[:, 1].astype(np.int64) - 1, species):
             raise lmpdrum.LammpsError(f"{dump}: step {step}: atom types do not match the bed")
         pos, vel, omega = a[:, 2:5], a[:, 5:8], a[:, 8:11]
-        times.append(step * cfg.dt)
-        rows.append(sample(pos, radius, bed["species"], cfg, edges,
-                           ke_system.kinetic_energy(vel=vel, omega=omega)))
-    if len(rows) != n_samples + 1:
-        raise lmpdrum.LammpsError(f"{dump}: {len(rows)} frames, expected {n_samples + 1}")
+        recorder.sample(Frame(step * cfg.dt, pos, radius, species,
+                              ke_system.kinetic_energy(vel=vel, omega=omega)))
+    if recorder.n != n_samples + 1:
+        raise lmpdrum.LammpsError(f"{dump}: {recorder.n} frames, expected {n_samples + 1}")
     extra = dict(extra, steps=steps, rotation_wall_time_s=loop["wall_s"], wall_time_s=wall,
-                 particle_steps_per_s=loop["particle_steps_per_s"], complete=1, stop_reason="",
+                 particle_steps_per_s=loop["particle_steps_per_s"],
                  friction_solver="explicit (LAMMPS linear_nohistory)",
                  lammps_limit_damping=int(limit_damping))
-    ds = make_run_dataset(cfg, times, rows, extra)
+    ds = recorder.dataset(ke_system, run_attrs(cfg, extra))
     dump.unlink()  # converted: the run file holds what the analysis reads
     return ds
 

@@ -104,19 +104,20 @@ def test_read_dump(tmp_path):
         list(lmpdrum.read_dump(path, 2))
 
 
-def test_cap_gap_counts():
-    cfg = RunConfig(drum_length=0.05, n_grains=100)
-    w = cfg.r_small / 4  # bin width (m)
-    r = np.array([cfg.r_small, cfg.r_small, cfg.R_L, cfg.R_L, cfg.r_small])
-    sp = np.array([0, 0, 1, 1, 0])
-    # gaps to the left cap: -0.1 w (pressed in: first bin), 2.5 w, 0.5 w, beyond 2 R_L; last: right cap
-    z = np.array([r[0] - 0.1 * w, r[1] + 2.5 * w, r[2] + 0.5 * w, r[3] + 2 * cfg.R_L + w,
-                  cfg.drum_length - r[4] - 5.5 * w])
-    cap_cs, cap_cl = crosscheck.cap_gap_counts(z, r, sp, cfg)
-    assert cap_cs.shape == (2, 16) and cap_cl.shape == (2, 16)
-    assert cap_cs[0, 0] == 1 and cap_cs[0, 2] == 1 and cap_cs[1, 5] == 1 and cap_cs.sum() == 3
-    assert cap_cl[0, 0] == 1 and cap_cl.sum() == 1
-    assert np.allclose(crosscheck.gap_centres(cfg)[:2], [0.5 * w, 1.5 * w])
+def test_lammps_frame_goes_through_the_engine_recorder():
+    """A LAMMPS frame is sampled by bandsim's own Recorder: the same counts as for a System."""
+    from bandsim.runner import Recorder
+
+    cfg = RunConfig(drum_length=0.05, n_grains=100, revolutions=0.2, sample_every_rev=0.1)
+    rng = np.random.default_rng(1)
+    sp = (rng.random(100) < 0.5).astype(np.int8)
+    r = np.where(sp == 0, cfg.r_small, cfg.R_L)
+    pos = np.column_stack([rng.uniform(-0.03, 0.03, 100), rng.uniform(-0.03, 0.0, 100),
+                           rng.uniform(r, cfg.drum_length - r)])
+    rec = Recorder(cfg)
+    rec.sample(crosscheck.Frame(0.0, pos, r, sp, 1.5))
+    assert rec.rows["cs"][0].sum() == (sp == 0).sum() and rec.rows["cl"][0].sum() == (sp == 1).sum()
+    assert rec.rows["kinetic_energy"][0] == 1.5 and rec.rows["time"][0] == 0.0
 
 
 def test_mean_ci_and_welch():
