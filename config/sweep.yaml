@@ -6,7 +6,7 @@
 base: null
 #
 # The study is the full product drum_lengths x contrasts x seeds (here 2 x 2 x 2 = 8 runs), each
-# at results/runs/L<length in cm>cm_c<contrast>_s<seed>/ (e.g. L10cm_c0.50_s1). Checked against
+# at results/runs/L<length in cm>cm_c<contrast>_s<seed>/ (e.g. L20cm_c0.50_s1). Checked against
 # src/bandsim/schemas/study.schema.yaml, then run by run by bandsim.params.RunConfig, before any job.
 # Adding a value to a list and rerunning runs only the new runs; changing a key under run:
 # reruns every run (and its analysis); changing run.threads or resources: reruns nothing.
