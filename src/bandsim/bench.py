@@ -30,10 +30,6 @@ def bench_config(n_grains: int, threads: int = 1, **overrides) -> RunConfig:
 
 def rotating_bed(cfg: RunConfig, warmup: int = 200):
     """A settled bed of ``cfg``, rotating for ``warmup`` steps: (System, setup wall time in s)."""
-    return _rotating(cfg, warmup)
-
-
-def _rotating(cfg: RunConfig, warmup: int):
     # The untimed fill and settling use every thread Numba has (the thread count changes no
     # bit); the warm-up and the timed steps run on cfg.threads.
     t0 = time.perf_counter()
@@ -51,7 +47,7 @@ def bench(cfg: RunConfig, steps: int, warmup: int = 200, system=None) -> dict:
     ``system`` (a rotating bed of ``cfg``, e.g. from ``rotating_bed``) no new bed is made: it runs
     ``warmup`` steps on cfg.threads and is timed as it stands (setup_wall_s is then 0)."""
     if system is None:
-        system, setup = _rotating(cfg, warmup)
+        system, setup = rotating_bed(cfg, warmup)
     else:
         system.threads, setup = cfg.threads, 0.0
         system.run(warmup)
@@ -112,7 +108,7 @@ def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None) -
     from .kernels.contact import FRICTION_NONE
 
     if system is None:
-        s, _ = _rotating(cfg, warmup)
+        s, _ = rotating_bed(cfg, warmup)
     else:  # a rotating bed of cfg, as in bench()
         s = system
         s.threads = cfg.threads
