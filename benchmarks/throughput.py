@@ -15,6 +15,8 @@ import argparse
 import json
 import sys
 
+from bandsim.params import ConfigError
+
 
 def bench_size(grains: int, threads: list[int], steps: int, dt_fraction: float | None,
                with_profile: bool) -> tuple[list[dict], list[dict]]:
@@ -48,7 +50,11 @@ def main(argv=None) -> int:
     profiles = []
     for n in args.grains:
         base = None
-        size_rows, size_profiles = bench_size(n, args.threads, args.steps, args.dt_fraction, args.profile)
+        try:
+            size_rows, size_profiles = bench_size(n, args.threads, args.steps, args.dt_fraction, args.profile)
+        except ConfigError as exc:  # e.g. too few grains for a drum of the paper's radius
+            print(f"throughput.py: --grains {n}: {exc}", file=sys.stderr)
+            return 2
         profiles += size_profiles
         for t, r in zip(args.threads, size_rows):
             base = base or r["particle_steps_per_s"]
