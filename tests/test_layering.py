@@ -70,22 +70,27 @@ def test_analysis_and_plots_never_import_the_engine():
         assert not provenance.bandsim_imports(module) & engine, module
 
 
-def test_engine_digest_follows_the_engine_source(tmp_path, monkeypatch):
-    """The digest changes with any engine module's source, and only with those."""
+def test_engine_digest_follows_the_engine_code_not_its_text(tmp_path, monkeypatch):
+    """The digest changes with any engine module's code, and only with that: a new comment, a
+    reworded docstring or another layout leave it as it is (they rerun nothing)."""
     before = provenance.engine_digest()
     real = provenance.module_path
 
-    def edited(name):
-        path = real(name)
-        if name == "bandsim.observe":
-            copy = tmp_path / "observe.py"
-            copy.write_text(path.read_text() + "\n# edited\n")
-            return copy
-        return path
+    def digest_with(observe_text):
+        copy = tmp_path / "observe.py"
+        copy.write_text(observe_text)
+        monkeypatch.setattr(provenance, "module_path",
+                            lambda name: copy if name == "bandsim.observe" else real(name))
+        provenance.engine_modules.cache_clear()
+        try:
+            return provenance.engine_digest()
+        finally:
+            monkeypatch.setattr(provenance, "module_path", real)
+            provenance.engine_modules.cache_clear()
 
-    monkeypatch.setattr(provenance, "module_path", edited)
-    provenance.engine_modules.cache_clear()
-    assert provenance.engine_digest() != before
-    monkeypatch.setattr(provenance, "module_path", real)
-    provenance.engine_modules.cache_clear()
+    text = real("bandsim.observe").read_text()
+    assert digest_with(text + "\n_EDITED = 1\n") != before
+    reworded = text.replace('"""', '"""Reworded. ', 1) + "\n# a new comment\n\n\n"
+    assert reworded != text
+    assert digest_with(reworded) == before
     assert provenance.engine_digest() == before

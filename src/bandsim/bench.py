@@ -91,21 +91,39 @@ def _best(fn, calls: int, repeats: int = 5) -> float:
     return best
 
 
+def list_statistics(system) -> dict:
+    """What the pair pass meets in the half list: slots per grain, the share of slots that touch,
+    and how often touching changes from one slot to the next (the flip rate: what a branch on it
+    mispredicts)."""
+    n_slots = int(system.row_start[-1])
+    i = system.slot_row[:n_slots].astype(np.int64)
+    j = system.nbr[:n_slots].astype(np.int64)
+    d = system.xr[i, :3] - system.xr[j, :3]
+    rsum = system.xr[i, 3] + system.xr[j, 3]
+    touch = np.einsum("ij,ij->i", d, d) < rsum * rsum
+    return dict(slots_per_grain=n_slots / system.n, touching_per_grain=float(touch.sum()) / system.n,
+                touch_fraction=float(touch.mean()) if n_slots else 0.0,
+                flip_rate=float(np.mean(touch[1:] != touch[:-1])) if n_slots > 1 else 0.0)
+
+
 def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None) -> dict:
     """Where a step's time goes, on a settled rotating bed.
 
-    First ``steps`` real steps are timed (rebuilds and all) and the rebuilds counted. Then the
-    engine's kernels are timed alone on the bed as it stands (dt = 0, so nothing moves between
-    calls): the contact pass (pairs and walls), the same with no grain flagged near a wall (the
-    difference is the wall contacts), and with the tangential force switched off as well (the
-    difference is the friction solve); the kick pass (gravity, kick-drift); the three parts of a
-    rebuild (cell sort, list search, the rest: friction memory carried over, blocks, wall flags);
-    one sample of the observables. Costs per step are in ns per grain, rebuilds amortised over
-    the measured rebuild interval and sampling over the sampling interval. ``system``: a
-    rotating bed of ``cfg`` to profile instead of a new one."""
+    First ``steps`` real steps are timed (rebuilds and all) and the rebuilds counted. Then each
+    part is timed alone on the bed as it stands (dt = 0, so nothing moves between calls): the
+    pair pass up to each of its stages (filter, gather, contact law, scatter: each row is the
+    difference to the stage before), the wall contacts, the kick-drift, the whole fused step
+    (contacts and kick in one parallel pass), the three parts of a rebuild (cell sort, list
+    search, the rest: friction memory carried over, blocks, wall flags) and one sample of the
+    observables. Costs per step are in ns per grain, rebuilds amortised over the measured rebuild
+    interval and sampling over the sampling interval. Two probes say what bounds the pair pass:
+    ``loads only`` (every slot reads both grains' rows, no arithmetic) and ``branchy filter``
+    (the distance test with a branch on touching, as the pair loop was written before it was
+    split). ``list`` holds the list statistics (list_statistics). ``system``: a rotating bed of
+    ``cfg`` to profile instead of a new one."""
     from .kernels import neighbours as nb
+    from .kernels import probes as pr
     from .kernels import step as st
-    from .kernels.contact import FRICTION_NONE
 
     if system is None:
         s, _ = rotating_bed(cfg, warmup)
@@ -120,41 +138,34 @@ def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None) -
     measured = (time.perf_counter() - t0) / steps
     rebuilds = s.rebuilds - rebuilds
     per_rebuild = rebuilds / steps
-    omega_cap = s.omega_drum if s.caps_rotate else 0.0
     calls = max(20, int(2e6 // n))
-    no_wall = np.zeros_like(s.near_wall)
+    stats = list_statistics(s)
+    rows, grains, lst, blocks, still = s.rows(), s.grains(), s.neighbour_list(), s.blocks(), s.drum(dt=0.0)
 
-    def contacts(law, near_wall):
-        return lambda: st.contacts(s.xr, s.kin, s.acc, s.species, near_wall, s.ft_wall, s.row_start,
-                                   s.nbr, s.ft_pair, s.block_start, s.pair_const, s.gamma_t, s.dt,
-                                   s.drum_radius, s.drum_length, s.omega_drum, omega_cap, law,
-                                   s.block_out)
+    def stage(k):
+        return lambda: pr.pair_stages(k, rows, grains, lst, blocks, still)
 
-    def kick():
-        st.kick_all(s.xr, s.kin, s.acc, s.species, s.block_start, s.grain_const, 0.0, *s.gravity,
-                    s.drum_radius, s.drum_length, s.block_out)
+    t = {name: _best(stage(k), calls) for name, k in (
+        ("loads", pr.LOADS), ("branchy", pr.BRANCHY), ("filter", pr.FILTER), ("gather", pr.GATHER),
+        ("law", pr.LAW), ("scatter", pr.SCATTER))}
+    t_walls = _best(lambda: pr.walls_only(rows, grains, blocks, still), calls)
+    t_kick = _best(lambda: pr.kick_only(rows, grains, blocks, still), calls)  # clears the accumulators
+    t_step = _best(lambda: st.step(rows, grains, lst, blocks, still), calls)
+    grid = s.grid()
 
     def sort():
-        st.sort_grains(s.xr, s.kin, s.species, s.grain_id, s.ft_wall, s.xr2, s.kin2, s.ft_wall2,
-                       s.small_tmp, s.id_tmp, s.cells, s.cell_start, s.cursor, s.order, s.grid_lo,
-                       s.cell_size, s.ncell)
-        s.xr, s.xr2 = s.xr2, s.xr
-        s.kin, s.kin2 = s.kin2, s.kin
-        s.ft_wall, s.ft_wall2 = s.ft_wall2, s.ft_wall
+        st.sort_grains(s.rows(), s.spare_rows(), s.grains(), grid)
+        s._swap_rows()
 
     def search():
-        nb.build_half_list(s.xr, s.cells, s.cell_start, s.ncell, s.skin, s.row_tmp, s.old_row_start,
-                           s.old_nbr)
+        spare = s.spare_list()
+        nb.build_half_list(s.xr, s.cells, s.cell_start, s.ncell, s.skin, s.row_tmp, spare.row_start,
+                           spare.nbr, spare.slot_row)
 
     def build():  # search and the rest, into the spare list (the current one stays in use)
-        st.build_list(s.xr, s.kin, s.cells, s.cell_start, s.order, s.row_tmp, s.old_row_start,
-                      s.old_nbr, s.old_ft, s.row_start, s.nbr, s.ft_pair, s.block_start,
-                      s.near_wall, s.ncell, s.skin, s.drum_radius, s.drum_length, s.sizes)
+        st.build_list(s.rows(), s.grains(), grid, s.neighbour_list(), s.spare_list(), s.block_start,
+                      s.drum(), s.sizes)
 
-    t_all = _best(contacts(s.friction_law, s.near_wall), calls)
-    t_pairs = _best(contacts(s.friction_law, no_wall), calls)
-    t_bare = _best(contacts(FRICTION_NONE, no_wall), calls)
-    t_kick = _best(kick, calls)  # also clears the accumulators the contact calls filled
     rb_calls = max(5, calls // 20)
     t_sort = _best(sort, rb_calls)
     t_search = _best(search, rb_calls)
@@ -163,27 +174,36 @@ def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None) -
     per_sample = steps_per_sample(cfg)
     recorder = Recorder(cfg)
     t_sample = _best(lambda: recorder.sample(s), max(3, calls // 50), repeats=3)
-    rows = [dict(part=name, ms_per_call=1e3 * sec, ns_per_grain_step=1e9 * sec / n) for name, sec in (
-        ("contact pass: pairs, normal force", t_bare),
-        ("contact pass: pairs, friction solve", t_pairs - t_bare),
-        ("contact pass: walls (cylinder, caps)", t_all - t_pairs),
-        ("kick pass: gravity, kick-drift", t_kick))]
-    for name, sec in (("rebuild: cell sort", t_sort), ("rebuild: list search", t_search),
-                      ("rebuild: memory carried over, blocks, wall flags", t_build - t_search)):
-        rows.append(dict(part=name, ms_per_call=1e3 * sec, ns_per_grain_step=1e9 * sec * per_rebuild / n))
-    rows.append(dict(part=f"sampling (every {per_sample} steps)", ms_per_call=1e3 * t_sample,
-                     ns_per_grain_step=1e9 * t_sample / per_sample / n))
+
+    def row(name, sec, per=1.0):
+        return dict(part=name, ms_per_call=1e3 * sec, ns_per_grain_step=1e9 * sec * per / n)
+
+    parts = [row("pair pass: filter (branch-free distance test)", t["filter"]),
+             row("pair pass: gather", t["gather"] - t["filter"]),
+             row("pair pass: contact law (vectorised)", t["law"] - t["gather"]),
+             row("pair pass: scatter", t["scatter"] - t["law"]),
+             row("walls (cylinder, caps)", t_walls),
+             row("kick-drift", t_kick),
+             row("rebuild: cell sort", t_sort, per_rebuild),
+             row("rebuild: list search", t_search, per_rebuild),
+             row("rebuild: memory carried over, blocks, wall flags", t_build - t_search, per_rebuild),
+             row(f"sampling (every {per_sample} steps)", t_sample, 1.0 / per_sample)]
+    probes = [row("probe: loads only (both rows of every slot)", t["loads"]),
+              row("probe: branchy filter (a branch on touching)", t["branchy"]),
+              row("fused step alone (contacts, walls and kick in one pass)", t_step)]
     return dict(
         n_grains=n, threads=cfg.threads, dt=cfg.dt, dt_fraction=cfg.dt_fraction, steps=steps,
         measured_ns_per_grain_step=1e9 * measured / n,
         particle_steps_per_s=n / measured,
-        parts_ns_per_grain_step=sum(r["ns_per_grain_step"] for r in rows),
+        parts_ns_per_grain_step=sum(r["ns_per_grain_step"] for r in parts),
         rebuild_interval_steps=steps / rebuilds if rebuilds else math.inf,
-        neighbour_slots_per_grain=float(s.row_start[-1]) / n,
+        neighbour_slots_per_grain=stats["slots_per_grain"],
+        list=stats,
         near_wall_share=float(s.near_wall.mean()),
         blocks=s.n_blocks,
         memory_bytes_per_grain=memory_per_grain(s),
-        parts=rows,
+        parts=parts,
+        probes=probes,
     )
 
 
@@ -194,8 +214,14 @@ def format_profile(p: dict) -> str:
              f"({p['particle_steps_per_s']:.3g} particle-steps/s), a rebuild every "
              f"{p['rebuild_interval_steps']:.1f} steps, {p['neighbour_slots_per_grain']:.2f} list slots "
              f"and {p['blocks']} blocks, {p['memory_bytes_per_grain']:.0f} bytes per grain",
-             f"{'part':52s} {'ms/call':>9s} {'ns/grain-step':>14s}"]
+             f"{'part':60s} {'ms/call':>9s} {'ns/grain-step':>14s}"]
     for r in p["parts"]:
-        lines.append(f"{r['part']:52s} {r['ms_per_call']:9.3f} {r['ns_per_grain_step']:14.1f}")
-    lines.append(f"{'sum of the parts':52s} {'':9s} {p['parts_ns_per_grain_step']:14.1f}")
+        lines.append(f"{r['part']:60s} {r['ms_per_call']:9.3f} {r['ns_per_grain_step']:14.1f}")
+    lines.append(f"{'sum of the parts':60s} {'':9s} {p['parts_ns_per_grain_step']:14.1f}")
+    for r in p.get("probes", []):
+        lines.append(f"{r['part']:60s} {r['ms_per_call']:9.3f} {r['ns_per_grain_step']:14.1f}")
+    if "list" in p:
+        q = p["list"]
+        lines.append(f"list: {q['slots_per_grain']:.2f} slots and {q['touching_per_grain']:.2f} touching "
+                     f"per grain (touch fraction {q['touch_fraction']:.2f}, flip rate {q['flip_rate']:.2f})")
     return "\n".join(lines)

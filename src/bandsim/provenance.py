@@ -2,9 +2,11 @@
 
 The engine is everything a run executes: ``bandsim.runner`` and every bandsim module it imports,
 directly or not (found by reading the import statements, so a new engine module is included
-without a list to keep). The digest changes whenever any of their source changes; it is stamped
-into every run file (``engine_digest``) and names the study's Numba-cache marker. Imports nothing
-from bandsim (it reads the source, it does not import it).
+without a list to keep). The digest is taken over their code, not their text: comments,
+docstrings and layout are left out (the syntax tree of each module, docstrings removed), so a
+corrected comment does not make a new engine. It is stamped into every run file
+(``engine_digest``) and names the study's Numba-cache marker, so any change of code reruns every
+simulation. Imports nothing from bandsim (it reads the source, it does not import it).
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ import hashlib
 from importlib.util import find_spec
 from pathlib import Path
 
-__all__ = ["ENGINE_ROOT", "package_dir", "module_path", "bandsim_imports", "engine_modules", "engine_digest"]
+__all__ = ["ENGINE_ROOT", "package_dir", "module_path", "bandsim_imports", "engine_modules", "code_of",
+           "engine_digest"]
 
 ENGINE_ROOT = "bandsim.runner"  # the entry point of a run; the engine is its import closure
 
@@ -73,9 +76,22 @@ def engine_modules(root: str = ENGINE_ROOT) -> tuple[str, ...]:
     return tuple(sorted(seen))
 
 
+def code_of(path: Path) -> str:
+    """The module's syntax tree without docstrings, as text: what the code is, whatever its comments,
+    docstrings and layout."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree, include_attributes=False)
+
+
 def engine_digest() -> str:
-    """SHA-256 (hex) over the names and source of the engine modules."""
+    """SHA-256 (hex) over the names and code (``code_of``) of the engine modules."""
     h = hashlib.sha256()
     for m in engine_modules():
-        h.update(m.encode() + b"\0" + module_path(m).read_bytes() + b"\0")
+        h.update(m.encode() + b"\0" + code_of(module_path(m)).encode() + b"\0")
     return h.hexdigest()

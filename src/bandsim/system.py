@@ -16,10 +16,12 @@ import math
 import numba
 import numpy as np
 
+from .kernels import layout as _lay
 from .kernels import neighbours as _nb
+from .kernels import pairs as _pairs
 from .kernels import step as _step
 from .kernels.contact import FRICTION_EXPLICIT, FRICTION_IMPLICIT
-from .kernels.integrate import AT_BUILD, KIN_COLUMNS, MOBILITY, SPIN, VEL, VSTAR, WSTAR
+from .kernels.layout import AT_BUILD, KIN_COLUMNS, MOBILITY, SPIN, VEL, VSTAR, WSTAR
 from .params import MU_CAPS, MU_CYLINDER, SPECIES_LARGE, SPECIES_SMALL, ConfigError, RunConfig
 
 FRICTION_LAWS = {"implicit": FRICTION_IMPLICIT, "explicit": FRICTION_EXPLICIT}
@@ -40,6 +42,16 @@ def set_threads(threads: int) -> None:
     numba.set_num_threads(threads)
 
 
+def aligned_zeros(shape, dtype=np.float64, align: int = 64) -> np.ndarray:
+    """Zeros whose first element sits on an ``align``-byte boundary, so that rows of 64 or 128
+    bytes fill whole cache lines (NumPy only promises 16 bytes)."""
+    dtype = np.dtype(dtype)
+    count = int(np.prod(shape))
+    raw = np.zeros(count * dtype.itemsize + align, dtype=np.uint8)
+    start = (-raw.ctypes.data) % align
+    return raw[start:start + count * dtype.itemsize].view(dtype).reshape(shape)
+
+
 def contact_tables(cfg: RunConfig) -> tuple[np.ndarray, np.ndarray]:
     """The kernels' constants (kernels/step.py): pair_const[t, (k, gamma, mu, 1/R_min)] for the
     grain pairs t = 2 s_i + s_j, the cylinder (4 + s) and the caps (6 + s), and
@@ -54,8 +66,8 @@ def contact_tables(cfg: RunConfig) -> tuple[np.ndarray, np.ndarray]:
             p = table["".join(sorted(name[si] + name[sj], key="SL".index))]
             pair_const[2 * si + sj] = (p["k"], p["gamma"], mu[si, sj], 1.0 / min(radius[si], radius[sj]))
         wall = table[name[si] + "W"]
-        pair_const[_step.CYLINDER_ROW + si] = (wall["k"], wall["gamma"], mu[si, MU_CYLINDER], 1.0 / radius[si])
-        pair_const[_step.CAP_ROW + si] = (wall["k"], wall["gamma"], mu[si, MU_CAPS], 1.0 / radius[si])
+        pair_const[_lay.CYLINDER_ROW + si] = (wall["k"], wall["gamma"], mu[si, MU_CYLINDER], 1.0 / radius[si])
+        pair_const[_lay.CAP_ROW + si] = (wall["k"], wall["gamma"], mu[si, MU_CAPS], 1.0 / radius[si])
     grain_const = np.zeros((2, 3))
     for s, r in radius.items():
         m = cfg.density * 4.0 / 3.0 * math.pi * r**3
@@ -69,12 +81,12 @@ class System:
     # Every array the next step reads; everything else is a work array (WORK_ARRAYS), refilled
     # before it is read. A checkpoint holds exactly state().
     STATE_ARRAYS = ("xr", "kin", "species", "grain_id", "near_wall", "ft_wall", "row_start", "nbr",
-                    "ft_pair", "block_start", "need_rebuild")
+                    "slot_row", "ft_pair", "block_start", "need_rebuild")
     STATE_SCALARS = ("time", "steps", "worst_overlap", "omega_drum")
     WORK_ARRAYS = ("acc", "xr2", "kin2", "ft_wall2", "small_tmp", "id_tmp", "cells",
-                   "cell_start", "cursor", "order", "row_tmp", "old_row_start", "old_nbr", "old_ft",
-                   "block_out", "status", "sizes", "pair_const", "grain_const", "grid_lo", "ncell",
-                   "cell_size")
+                   "cell_start", "cursor", "order", "row_tmp", "old_row_start", "old_nbr",
+                   "old_slot_row", "old_ft", "block_out", "index", "buf", "status", "sizes",
+                   "pair_const", "grain_const", "grid_lo", "ncell", "cell_size")
 
     def __init__(self, cfg: RunConfig, pos, radius, species, *, drum_radius=None, drum_length=None,
                  gravity=None, skin=None, max_overlap=None, threads=None, vel=None, omega=None,
@@ -102,10 +114,10 @@ class System:
         self.worst_overlap = 0.0
         self.rebuilds = 0  # neighbour-list builds so far (a work counter, not state)
 
-        self.xr = np.zeros((n, 4))
+        self.xr = aligned_zeros((n, 4))
         self.xr[:, :3] = np.asarray(pos, dtype=np.float64).reshape(n, 3)
         self.xr[:, 3] = expected
-        self.kin = np.zeros((n, KIN_COLUMNS))
+        self.kin = aligned_zeros((n, KIN_COLUMNS))
         if vel is not None:
             self.kin[:, VEL:VEL + 3] = np.asarray(vel, dtype=np.float64).reshape(n, 3)
         if omega is not None:
@@ -113,29 +125,33 @@ class System:
         self.kin[:, VSTAR:VSTAR + 3] = self.kin[:, VEL:VEL + 3]
         self.kin[:, WSTAR:WSTAR + 3] = self.kin[:, SPIN:SPIN + 3]
         gc = self.grain_const[species.astype(np.int64)]
-        self.kin[:, MOBILITY] = gc[:, _step.INV_MASS] + expected**2 * gc[:, _step.INV_INERTIA]
+        self.kin[:, MOBILITY] = gc[:, _lay.INV_MASS] + expected**2 * gc[:, _lay.INV_INERTIA]
         self.kin[:, AT_BUILD:AT_BUILD + 3] = self.xr[:, :3]
         self.species = species.copy()
         self.grain_id = np.arange(n, dtype=np.int64)
         self.near_wall = np.zeros(n, dtype=np.int8)
         self.ft_wall = np.zeros((n, 6))  # friction memory: cylinder (0:3), cap (3:6)
-        self.acc = np.zeros((n, 8))  # per step: force (0:3), torque (3:6), contacts (6)
-        self.xr2 = np.zeros_like(self.xr)
-        self.kin2 = np.zeros_like(self.kin)
+        self.acc = aligned_zeros((n, _lay.ACC_COLUMNS))  # per step: force, torque, contacts
+        self.xr2 = aligned_zeros(self.xr.shape)
+        self.kin2 = aligned_zeros(self.kin.shape)
         self.ft_wall2 = np.zeros_like(self.ft_wall)
         self.small_tmp = np.zeros(n, dtype=np.int8)
         self.id_tmp = np.zeros(n, dtype=np.int64)
         self.cells = np.zeros(n, dtype=np.int64)
-        self.row_tmp = np.zeros((n, 24), dtype=np.int32)  # one list row per grain, before compaction
+        self.row_tmp = np.zeros((n, 24), dtype=np.uint32)  # one list row per grain, before compaction
         self.order = np.zeros(n, dtype=np.int64)
         self._setup_grid()
         # the block count is the grid's (never the thread count's); ``blocks`` overrides it for tests
         nblocks = _nb.block_count(self.ncell) if blocks is None else int(blocks)
         self.block_start = np.zeros(nblocks + 1, dtype=np.int64)
         self.block_start[-1] = n
-        self.block_out = np.zeros((nblocks, 4))
+        self.block_out = np.zeros((nblocks, _lay.BLOCK_OUT_COLUMNS))
+        # the pair pass's buffers, one per task of a colour (kernels/pairs.py)
+        tasks = (nblocks + 1) // 2
+        self.index = aligned_zeros((tasks, _pairs.INDEX_SECTIONS * _pairs.CHUNK), np.uint32)
+        self.buf = aligned_zeros((tasks, _pairs.COLUMNS * _pairs.CHUNK))
         self.need_rebuild = np.ones(1, dtype=np.int64)
-        self.status = np.zeros(5, dtype=np.int64)
+        self.status = np.zeros(_step.STATUS_SIZE, dtype=np.int64)
         self.sizes = np.zeros(2, dtype=np.int64)
         self._alloc_lists(capacity=8 * n + 64)
 
@@ -177,11 +193,13 @@ class System:
         pair friction memory restarts from zero."""
         n = self.n
         self.row_start = np.zeros(n + 1, dtype=np.int64)
-        self.nbr = np.zeros(capacity, dtype=np.int32)
+        self.nbr = np.zeros(capacity, dtype=np.uint32)
+        self.slot_row = np.zeros(capacity, dtype=np.uint32)
         # friction memory per list slot: the implicit solver's warm start (float32 is plenty)
         self.ft_pair = np.zeros((capacity, 3), dtype=np.float32)
         self.old_row_start = np.zeros_like(self.row_start)
         self.old_nbr = np.zeros_like(self.nbr)
+        self.old_slot_row = np.zeros_like(self.slot_row)
         self.old_ft = np.zeros_like(self.ft_pair)
 
     @property
@@ -214,15 +232,15 @@ class System:
 
     @property
     def inv_mass(self) -> np.ndarray:
-        return self.grain_const[self.species.astype(np.int64), _step.INV_MASS]
+        return self.grain_const[self.species.astype(np.int64), _lay.INV_MASS]
 
     @property
     def inv_inertia(self) -> np.ndarray:
-        return self.grain_const[self.species.astype(np.int64), _step.INV_INERTIA]
+        return self.grain_const[self.species.astype(np.int64), _lay.INV_INERTIA]
 
     @property
     def mass(self) -> np.ndarray:
-        return self.grain_const[self.species.astype(np.int64), _step.MASS]
+        return self.grain_const[self.species.astype(np.int64), _lay.MASS]
 
     @property
     def force(self) -> np.ndarray:
@@ -237,7 +255,7 @@ class System:
     @property
     def block_max_overlap(self) -> np.ndarray:
         """Worst overlap ratio of each block at the last step."""
-        return self.block_out[:, _step.WORST_OVERLAP]
+        return self.block_out[:, _lay.WORST_OVERLAP]
 
     # ---- state (what a checkpoint holds) ------------------------------------------------------
     def state(self) -> dict:
@@ -264,33 +282,66 @@ class System:
             setattr(self, k, type(getattr(self, k))(state[k]))
 
     # ---- stepping --------------------------------------------------------------------------
+    # ---- the kernels' argument groups (kernels/step.py) ------------------------------------
+    def rows(self) -> _step.Rows:
+        return _step.Rows(self.xr, self.kin, self.ft_wall)
+
+    def spare_rows(self) -> _step.Rows:
+        return _step.Rows(self.xr2, self.kin2, self.ft_wall2)
+
+    def grains(self) -> _step.Grains:
+        return _step.Grains(self.species, self.grain_id, self.near_wall, self.cells)
+
+    def neighbour_list(self) -> _step.NeighbourList:
+        return _step.NeighbourList(self.row_start, self.nbr, self.slot_row, self.ft_pair)
+
+    def spare_list(self) -> _step.NeighbourList:
+        return _step.NeighbourList(self.old_row_start, self.old_nbr, self.old_slot_row, self.old_ft)
+
+    def grid(self) -> _step.Grid:
+        return _step.Grid(self.grid_lo, self.cell_size, self.ncell, self.skin, self.cell_start,
+                          self.cursor, self.order, self.small_tmp, self.id_tmp, self.row_tmp)
+
+    def blocks(self) -> _step.Blocks:
+        return _step.Blocks(self.block_start, self.block_out, self.acc, self.index, self.buf)
+
+    def drum(self, dt=None) -> _step.Drum:
+        """The constants of a step (``dt`` overrides the time step, e.g. 0 to time a pass)."""
+        gx, gy, gz = self.gravity
+        return _step.Drum(self.pair_const, self.grain_const, self.gamma_t,
+                          self.dt if dt is None else float(dt), gx, gy, gz, self.drum_radius,
+                          self.drum_length, self.omega_drum,
+                          self.omega_drum if self.caps_rotate else 0.0, self.friction_law,
+                          self.max_overlap)
+
+    def _swap_rows(self):
+        self.xr, self.xr2 = self.xr2, self.xr
+        self.kin, self.kin2 = self.kin2, self.kin
+        self.ft_wall, self.ft_wall2 = self.ft_wall2, self.ft_wall
+
+    def _swap_lists(self):
+        self.row_start, self.old_row_start = self.old_row_start, self.row_start
+        self.nbr, self.old_nbr = self.old_nbr, self.nbr
+        self.slot_row, self.old_slot_row = self.old_slot_row, self.slot_row
+        self.ft_pair, self.old_ft = self.old_ft, self.ft_pair
+
+    # ---- stepping --------------------------------------------------------------------------
     def run(self, n_steps: int) -> None:
         """Advance n_steps time steps; raises SimulationError if the run becomes unphysical."""
         set_threads(self.threads)
+        status = self.status
         left = int(n_steps)
         while left > 0:
-            omega_cap = self.omega_drum if self.caps_rotate else 0.0
-            ov = _step.advance(
-                left, self.xr, self.kin, self.acc, self.species, self.grain_id, self.near_wall,
-                self.ft_wall, self.xr2, self.kin2, self.ft_wall2, self.small_tmp, self.id_tmp,
-                self.cells, self.cell_start, self.cursor, self.order, self.row_tmp, self.row_start, self.nbr,
-                self.ft_pair, self.old_row_start, self.old_nbr, self.old_ft, self.block_start,
-                self.pair_const, self.grain_const, self.grid_lo, self.cell_size,
-                self.ncell, self.skin, self.gamma_t, self.dt, *self.gravity, self.drum_radius,
-                self.drum_length, self.omega_drum, omega_cap, self.friction_law, self.max_overlap,
-                self.block_out, self.need_rebuild, self.status, self.sizes,
-            )
+            ov = _step.advance(left, self.rows(), self.spare_rows(), self.grains(),
+                               self.neighbour_list(), self.spare_list(), self.grid(),
+                               self.blocks(), self.drum(), self.need_rebuild, status, self.sizes)
             self.worst_overlap = max(self.worst_overlap, ov)
-            self.rebuilds += int(self.status[4])
-            if self.status[3] % 2:  # the kernels swapped the grain buffers
-                self.xr, self.xr2 = self.xr2, self.xr
-                self.kin, self.kin2 = self.kin2, self.kin
-                self.ft_wall, self.ft_wall2 = self.ft_wall2, self.ft_wall
-            if self.status[4] % 2:  # ... and the list buffers
-                self.row_start, self.old_row_start = self.old_row_start, self.row_start
-                self.nbr, self.old_nbr = self.old_nbr, self.nbr
-                self.ft_pair, self.old_ft = self.old_ft, self.ft_pair
-            done, code, info = int(self.status[0]), int(self.status[1]), int(self.status[2])
+            self.rebuilds += int(status[_step.LIST_SWAPS])
+            if status[_step.GRAIN_SWAPS] % 2:  # the kernels swapped the grain rows ...
+                self._swap_rows()
+            if status[_step.LIST_SWAPS] % 2:  # ... and the lists
+                self._swap_lists()
+            done, code, info = (int(status[k]) for k in (_step.STEPS_DONE, _step.CODE, _step.GRAIN))
             self.steps += done
             self.time += done * self.dt
             left -= done
@@ -299,9 +350,9 @@ class System:
             if code == _step.ERR_BUFFERS:
                 # rare (buffers widen a few times per run at most, mostly at the first build) and
                 # deterministic; the pair friction memory restarts from zero
-                slots, widest = (int(v) for v in self.sizes)
+                slots, widest = int(self.sizes[_step.SLOTS_NEEDED]), int(self.sizes[_step.WIDEST_ROW])
                 if widest > self.row_tmp.shape[1]:
-                    self.row_tmp = np.zeros((self.n, widest + 8), dtype=np.int32)
+                    self.row_tmp = np.zeros((self.n, widest + 8), dtype=np.uint32)
                 self._alloc_lists(max(self.nbr.size, int(slots * 1.2) + 64))
                 continue
             self._raise(code, info)
@@ -340,14 +391,14 @@ class System:
         if len(pairs):
             i, j = pairs[:, 0], pairs[:, 1]
             delta = r[i] + r[j] - np.linalg.norm(self.pos[i] - self.pos[j], axis=1)
-            k = self.pair_const[2 * sp[i] + sp[j], _step.K]
+            k = self.pair_const[2 * sp[i] + sp[j], _lay.K]
             m = delta > 0
             e += float(np.sum(0.5 * k[m] * delta[m] ** 2))
         rho = np.hypot(self.pos[:, 0], self.pos[:, 1])
-        for row, delta in ((_step.CYLINDER_ROW, rho + r - self.drum_radius),
-                           (_step.CAP_ROW, r - self.pos[:, 2]),
-                           (_step.CAP_ROW, self.pos[:, 2] + r - self.drum_length)):
-            k = self.pair_const[row + sp, _step.K]
+        for row, delta in ((_lay.CYLINDER_ROW, rho + r - self.drum_radius),
+                           (_lay.CAP_ROW, r - self.pos[:, 2]),
+                           (_lay.CAP_ROW, self.pos[:, 2] + r - self.drum_length)):
+            k = self.pair_const[row + sp, _lay.K]
             m = delta > 0
             e += float(np.sum(0.5 * k[m] * delta[m] ** 2))
         g = np.asarray(self.gravity)

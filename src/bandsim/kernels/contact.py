@@ -30,7 +30,6 @@ from numba import njit
 
 FRICTION_IMPLICIT = 0
 FRICTION_EXPLICIT = 1
-FRICTION_NONE = 2  # no tangential force: only for timing the friction solve (bench --profile)
 
 # Numba's default error model checks every float division for zero (Python semantics), which
 # costs a branch per division; "numpy" gives IEEE results (inf/NaN), caught by the NaN check.
@@ -59,9 +58,9 @@ def tangential_force(nx, ny, nz, ux, uy, uz, ox, oy, oz, fn, mu, gamma_t, gamma_
     n: unit normal; u: relative surface velocity (m/s), for the implicit law predicted for the
     end of the kick, for the explicit law that of the half-step velocities; o: last step's
     friction force (N); d_scale: the mobility bound D (1/kg); gamma_t_dt = gamma_t dt (kg).
-    Tangential parts are taken here, so u and o may have normal components."""
-    if law == FRICTION_NONE:
-        return 0.0, 0.0, 0.0
+    Tangential parts are taken here, so u and o may have normal components. Straight-line code
+    (``law`` is a constant where the pair pass inlines it), so that a loop over contacts
+    vectorises."""
     un = ux * nx + uy * ny + uz * nz
     if law == FRICTION_EXPLICIT:
         fx = -gamma_t * (ux - un * nx)

@@ -5,22 +5,16 @@ forces at x_n (velocity-dependent terms with the half-step velocities), then kic
 v_{n+1/2} = v_{n-1/2} + dt F/m, w_{n+1/2} = w_{n-1/2} + dt T/I, and drifts x_{n+1} = x_n + dt v_{n+1/2}.
 The same kick also sets the friction predictors v* = v_{n+1/2} + dt F/m and w* = w_{n+1/2} + dt T/I
 (where the velocities head if the forces persist), read by the next step's friction solve.
-
-Per-grain rows: ``xr[i] = (x, y, z, R)`` (m) and ``kin[i]`` with the columns below.
+Columns of the per-grain rows: kernels/layout.py.
 """
+
+import math
 
 from numba import njit
 
 from .contact import JIT, gershgorin_mobility
-
-# columns of kin (per grain, float64)
-VEL = 0  # v_{n-1/2} (m/s), 3 columns
-SPIN = 3  # w_{n-1/2} (rad/s), 3 columns
-VSTAR = 6  # friction predictor v* (m/s), 3 columns
-WSTAR = 9  # friction predictor w* (rad/s), 3 columns
-MOBILITY = 12  # Gershgorin weight (contacts + 1)(1/m + R^2/I) at the last step (1/kg)
-AT_BUILD = 13  # position at the last neighbour-list build (m), 3 columns
-KIN_COLUMNS = 16
+from .layout import (ACC_COLUMNS, AT_BUILD, BAD_GRAIN, CONTACTS, INV_INERTIA, INV_MASS, MASS, MAX_DISP2,
+                     MOBILITY, SPIN, VEL, VSTAR, WSTAR)
 
 
 @njit(inline="always", **JIT)
@@ -74,3 +68,25 @@ def inside_drum(xr, i, drum_radius, drum_length):
     """False when grain i has left the drum, or its position is NaN."""
     x, y, z, r = xr[i, 0], xr[i, 1], xr[i, 2], xr[i, 3]
     return x * x + y * y <= drum_radius * drum_radius and z >= -r and z <= drum_length + r
+
+
+@njit(inline="always", **JIT)
+def kick_grains(i0, i1, xr, kin, acc, species, grain_const, dt, gx, gy, gz, drum_radius,
+                drum_length, out):
+    """Gravity and the kick-drift of grains i0..i1 from their accumulators, which are cleared
+    after. out gets the first of them found outside the drum (-1: none) and their largest squared
+    displacement since the list build."""
+    out[BAD_GRAIN] = -1.0
+    out[MAX_DISP2] = 0.0
+    for i in range(i0, i1):
+        si = species[i]
+        m = grain_const[si, MASS]
+        d2 = kick_drift(i, xr, kin, acc[i, 0] + m * gx, acc[i, 1] + m * gy, acc[i, 2] + m * gz,
+                        acc[i, 3], acc[i, 4], acc[i, 5], acc[i, CONTACTS],
+                        grain_const[si, INV_MASS], grain_const[si, INV_INERTIA], dt)
+        if not (d2 <= out[MAX_DISP2]):  # NaN counts as a huge displacement
+            out[MAX_DISP2] = d2 if d2 == d2 else math.inf
+        if out[BAD_GRAIN] < 0 and not inside_drum(xr, i, drum_radius, drum_length):
+            out[BAD_GRAIN] = i
+        for c in range(ACC_COLUMNS):  # a constant trip count: unrolled, not a call to memset
+            acc[i, c] = 0.0

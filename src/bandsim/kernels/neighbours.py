@@ -10,7 +10,8 @@ one by one: the grain's own row from the grain on, and the four rows after it in
 half stencil), so each pair is met once. Short rows matter: the setup of a range costs as much as
 a dozen candidates, and the thin cells cut the candidates by a quarter against cubic ones. The
 grid has empty padding cells on every side the stencil reaches, so no range needs a bounds check. The list stays valid until some grain has moved more
-than skin/2 since the build. All buffers are allocated by the caller: a rebuild allocates nothing.
+than skin/2 since the build. Indices in the list are unsigned 32-bit (no sign handling in the
+loops that read them). All buffers are allocated by the caller: a rebuild allocates nothing.
 
 Blocks (the unit of parallel work, see step.py) are runs of whole z layers of cells, balanced by
 grain count. Their number depends on the grid only, never on the thread count, so the order of
@@ -115,10 +116,12 @@ def _scan_row(i, xr, cells, cell_start, ncell, skin, out):
 
 
 @njit(parallel=True, **JIT)
-def build_half_list(xr, cells, cell_start, ncell, skin, row_tmp, row_start, nbr):
+def build_half_list(xr, cells, cell_start, ncell, skin, row_tmp, row_start, nbr, slot_row):
     """Fill the CSR half list (row_start, nbr), one scan per grain into its row of row_tmp,
-    then compacted. Returns the number of slots needed, or -(widest row) when a row does not fit
-    in row_tmp; nothing usable is written if that, or the slot count, exceeds the buffers."""
+    then compacted; slot_row[s] is the grain whose row holds slot s (the pair pass walks the
+    slots, not the rows). Returns the number of slots needed, or -(widest row) when a row does
+    not fit in row_tmp; nothing usable is written if that, or the slot count, exceeds the
+    buffers."""
     n = xr.shape[0]
     for i in prange(n):
         row_start[i + 1] = _scan_row(i, xr, cells, cell_start, ncell, skin, row_tmp[i])
@@ -136,6 +139,7 @@ def build_half_list(xr, cells, cell_start, ncell, skin, row_tmp, row_start, nbr)
         s0 = row_start[i]
         for k in range(row_start[i + 1] - s0):
             nbr[s0 + k] = row_tmp[i, k]
+            slot_row[s0 + k] = i
     return need
 
 

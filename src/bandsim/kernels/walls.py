@@ -1,4 +1,5 @@
-"""The drum: a cylinder of radius R_d about the z axis and flat end caps at z = 0 and z = l.
+"""The drum: a cylinder of radius R_d about the z axis and flat end caps at z = 0 and z = l, and
+a grain's contacts with them.
 
 Walls are particles of infinite mass and radius. Each function returns the overlap (m, > 0 in
 contact), the unit normal pointing from the wall into the grain, and the wall's velocity at the
@@ -11,7 +12,8 @@ import math
 
 from numba import njit
 
-from .contact import JIT
+from .contact import FRICTION_EXPLICIT, JIT, normal_force, tangential_force
+from .layout import CAP_ROW, CYLINDER_ROW, GAMMA, INV_RMIN, K, MOBILITY, MU, SPIN, VEL, VSTAR, WORST_GRAIN, WORST_OVERLAP, WSTAR
 
 CYLINDER = 0
 CAP = 1
@@ -55,3 +57,61 @@ def cap_contact(x, y, z, radius, drum_length, omega):
     if delta <= 0.0:
         return 0.0, 0.0, 0.0, 0.0
     return delta, nz, -omega * y, omega * x
+
+
+@njit(inline="always", **JIT)
+def wall_contacts(i, xr, kin, species, ft_wall, pair_const, gamma_t, dt, drum_radius, drum_length,
+                  omega_drum, omega_cap, law, out):
+    """Forces of grain i's contacts with the cylinder and the nearer cap (their friction memory
+    in ft_wall[i]: cylinder 0:3, cap 3:6). Returns the force, torque and contact count on i; the
+    worst overlap ratio and its grain go into out."""
+    vo = VEL if law == FRICTION_EXPLICIT else VSTAR
+    wo = SPIN if law == FRICTION_EXPLICIT else WSTAR
+    gamma_t_dt = gamma_t * dt
+    xi, yi, zi, ri = xr[i, 0], xr[i, 1], xr[i, 2], xr[i, 3]
+    vxi, vyi, vzi = kin[i, VEL], kin[i, VEL + 1], kin[i, VEL + 2]
+    pxi, pyi, pzi = kin[i, vo], kin[i, vo + 1], kin[i, vo + 2]
+    wxi, wyi, wzi = ri * kin[i, wo], ri * kin[i, wo + 1], ri * kin[i, wo + 2]
+    di = kin[i, MOBILITY]
+    si = species[i]
+    fx = fy = fz = tx = ty = tz = nc = 0.0
+    worst = out[WORST_OVERLAP]
+    for wall in range(2):
+        if wall == CYLINDER:
+            delta, nx, ny, nz, wvx, wvy = cylinder_contact(xi, yi, ri, drum_radius, omega_drum)
+            t = CYLINDER_ROW + si
+        else:
+            delta, nz, wvx, wvy = cap_contact(xi, yi, zi, ri, drum_length, omega_cap)
+            nx = 0.0
+            ny = 0.0
+            t = CAP_ROW + si
+        if delta <= 0.0:
+            ft_wall[i, 3 * wall] = 0.0
+            ft_wall[i, 3 * wall + 1] = 0.0
+            ft_wall[i, 3 * wall + 2] = 0.0
+            continue
+        fn = normal_force(delta, vxi * nx + vyi * ny + vzi * nz, pair_const[t, K],
+                          pair_const[t, GAMMA])
+        nc += 1.0
+        ov = delta * pair_const[t, INV_RMIN]
+        if ov > worst:
+            worst = ov
+            out[WORST_GRAIN] = i
+        # grain surface velocity v_i - R_i w_i x n, minus the wall's
+        ux = pxi - (wyi * nz - wzi * ny) - wvx
+        uy = pyi - (wzi * nx - wxi * nz) - wvy
+        uz = pzi - (wxi * ny - wyi * nx)
+        Fx, Fy, Fz = tangential_force(nx, ny, nz, ux, uy, uz, ft_wall[i, 3 * wall],
+                                      ft_wall[i, 3 * wall + 1], ft_wall[i, 3 * wall + 2], fn,
+                                      pair_const[t, MU], gamma_t, gamma_t_dt, di, law)
+        ft_wall[i, 3 * wall] = Fx
+        ft_wall[i, 3 * wall + 1] = Fy
+        ft_wall[i, 3 * wall + 2] = Fz
+        tx -= ri * (ny * Fz - nz * Fy)
+        ty -= ri * (nz * Fx - nx * Fz)
+        tz -= ri * (nx * Fy - ny * Fx)
+        fx += Fx + fn * nx
+        fy += Fy + fn * ny
+        fz += Fz + fn * nz
+    out[WORST_OVERLAP] = worst
+    return fx, fy, fz, tx, ty, tz, nc
