@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# The runs behind the README's speed figures, one after the other on an otherwise idle machine:
-# the peer benchmark (bandsim and LAMMPS from one bed, 1 and 2 cores, dt = t_c/30 and t_c/10),
-# the throughput table with the per-kernel profile at 3,000, 13,000 and 50,000 grains (one bed
-# per size, 1 and 2 threads), and the profile of the engine before issue 9.
+# The runs behind docs/speed.md, one after the other on an otherwise idle machine: the peer
+# benchmark (bandsim and LAMMPS from one bed, 1 and 2 cores, dt = t_c/30 and t_c/10), the
+# throughput table with the per-stage profile at 3,000, 13,000 and 50,000 grains (one bed per size,
+# 1 and 2 threads), and the same table and profile of an earlier engine for the "before" columns.
 #   benchmarks/readme_figures.sh OUT_DIR [OLD_SRC]
-# OLD_SRC: src/ of a checkout of the engine before issue 9 (git worktree add /tmp/old 927e568);
-# without it the "before" profile is skipped (BEFORE_SIZES: its sizes, default 3000 13000 50000). Writes OUT_DIR/*.json and prints the tables.
+# OLD_SRC: the src/ folder of a checkout of the earlier engine (e.g. git worktree add /tmp/old
+# 34bf917; OLD_SRC=/tmp/old/src); without it the "before" columns are skipped. BEFORE_SIZES: the
+# sizes timed with it (default 3000 13000). Writes OUT_DIR/*.json; benchmarks/readme_tables.py
+# OUT_DIR prints the tables.
 set -euo pipefail
 out=${1:?usage: benchmarks/readme_figures.sh OUT_DIR [OLD_SRC]}
 old=${2:-}
@@ -14,8 +16,7 @@ py=${PYTHON:-python}
 $py benchmarks/lammps/peer_benchmark.py --grains 13000 --cores 1 2 --dt-fractions 30 10 --json "$out/peer_benchmark.json"
 $py benchmarks/throughput.py --grains 3000 13000 50000 --threads 1 2 --profile --json "$out/throughput.json"
 if [ -n "$old" ]; then
-  for n in ${BEFORE_SIZES:-3000 13000 50000}; do
-    PYTHONPATH="$old" $py benchmarks/profile_before.py --grains $n --json > "$out/profile_before_${n}.json"
-  done
+  PYTHONPATH="$old" $py benchmarks/throughput.py --grains ${BEFORE_SIZES:-3000 13000} --threads 1 2 --profile \
+    --json "$out/throughput_before.json"
 fi
 echo "written: $(ls "$out")"

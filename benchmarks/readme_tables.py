@@ -37,33 +37,65 @@ def throughput_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def profile_table(after: list[dict], before: dict[int, dict]) -> str:
-    """Parts in ns per grain-step, 1 thread, per size: before (if measured) and after."""
-    sizes = sorted({p["n_grains"] for p in after if p["threads"] == 1})
-    one = {p["n_grains"]: p for p in after if p["threads"] == 1}
+def profile_table(after: list[dict], before: list[dict], threads: int = 1) -> str:
+    """Parts in ns per grain-step at one thread count, per size: before (if measured) and after.
+    Rows are each engine's own parts; the probes and the list statistics follow."""
+    one = {p["n_grains"]: p for p in after if p["threads"] == threads}
+    old = {p["n_grains"]: p for p in before if p["threads"] == threads}
     cols = []
-    for n in sizes:
-        b = next((v for k, v in before.items() if abs(k - n) / n < 0.05), None)
-        if b:
-            cols.append((f"{n:,} before", b))
+    for n in sorted(one):
+        if n in old:
+            cols.append((f"{n:,} before", old[n]))
         cols.append((f"{n:,} after", one[n]))
-    head = "| part (ns per grain-step, 1 thread) | " + " | ".join(c[0] for c in cols) + " |"
+    head = f"| part (ns per grain-step, {threads} thread{'s' if threads > 1 else ''}) | " + " | ".join(c[0] for c in cols) + " |"
     lines = [head, "| --- |" + " --- |" * len(cols)]
-    parts = []
+    names = []
     for _, p in cols:
         for r in p["parts"]:
-            if r["part"] not in parts:
-                parts.append(r["part"])
-    for part in parts:
-        cells = []
-        for _, p in cols:
-            v = next((r["ns_per_grain_step"] for r in p["parts"] if r["part"] == part), None)
-            cells.append("" if v is None else f"{v:.1f}")
-        lines.append(f"| {part} | " + " | ".join(cells) + " |")
+            if r["part"] not in names:
+                names.append(r["part"])
+
+    def cells(key, fmt):
+        return " | ".join(fmt(p) if key(p) is not None else "" for _, p in cols)
+
+    for part in names:
+        lines.append(f"| {part} | " + " | ".join(
+            next((f"{r['ns_per_grain_step']:.1f}" for r in p["parts"] if r["part"] == part), "") for _, p in cols) + " |")
     lines.append("| **sum of the parts** | " + " | ".join(f"**{p['parts_ns_per_grain_step']:.1f}**" for _, p in cols) + " |")
     lines.append("| **measured step** | " + " | ".join(f"**{p['measured_ns_per_grain_step']:.1f}**" for _, p in cols) + " |")
+    probes = []
+    for _, p in cols:
+        for r in p.get("probes", []):
+            if r["part"] not in probes:
+                probes.append(r["part"])
+    for part in probes:
+        lines.append(f"| {part} | " + " | ".join(
+            next((f"{r['ns_per_grain_step']:.1f}" for r in p.get("probes", []) if r["part"] == part), "") for _, p in cols) + " |")
     lines.append("| rebuild every (steps) | " + " | ".join(f"{p['rebuild_interval_steps']:.1f}" for _, p in cols) + " |")
+    lines.append("| list slots per grain | " + " | ".join(f"{p['neighbour_slots_per_grain']:.2f}" for _, p in cols) + " |")
+    for key, label, fmt in (("touching_per_grain", "touching pairs per grain", "{:.2f}"),
+                            ("touch_fraction", "touch fraction of the slots", "{:.2f}"),
+                            ("flip_rate", "flip rate (touching changes between neighbouring slots)", "{:.2f}")):
+        lines.append(f"| {label} | " + " | ".join(fmt.format(p["list"][key]) if "list" in p else "" for _, p in cols) + " |")
     return "\n".join(lines)
+
+
+def speedup_table(after: list[dict], before: list[dict]) -> str:
+    """Throughput of the engine before and after, the same sizes and thread counts, one run of
+    readme_figures.sh (each engine on its own bed of the same size)."""
+    old = {(r["n_grains"], r["threads"]): r for r in before}
+    lines = ["| grains | threads | before (particle-steps/s) | after (particle-steps/s) | after / before |",
+             "| --- | --- | --- | --- | --- |"]
+    for r in after:
+        b = old.get((r["n_grains"], r["threads"]))
+        if b:
+            lines.append(f"| {r['n_grains']:,} | {r['threads']} | {b['particle_steps_per_s']:.3g} | "
+                         f"{r['particle_steps_per_s']:.3g} | {r['particle_steps_per_s'] / b['particle_steps_per_s']:.2f} |")
+    return "\n".join(lines)
+
+
+def _split(tp):
+    return (tp["throughput"], tp["profiles"]) if isinstance(tp, dict) else (tp, [])
 
 
 def main(argv=None) -> int:
@@ -73,21 +105,19 @@ def main(argv=None) -> int:
         print("Peer benchmark (13,000 grains, run B's drum, rotating; median of the repeats, range in brackets):\n")
         print(peer_table(peer) + "\n")
     tp = _load(out / "throughput.json")
+    old = _load(out / "throughput_before.json")
     if tp:
-        rows, profiles = (tp["throughput"], tp["profiles"]) if isinstance(tp, dict) else (tp, [])
+        rows, profiles = _split(tp)
+        old_rows, old_profiles = _split(old) if old else ([], [])
         print("Throughput against size (dt = t_c/30):\n")
         print(throughput_table(rows) + "\n")
-        before = {}
-        for f in sorted(out.glob("profile_before_*.json")):
-            p = json.loads(f.read_text())
-            before[p["n_grains"]] = p
-        if profiles:
-            print("Profile:\n")
-            print(profile_table(profiles, before) + "\n")
-            two = [p for p in profiles if p["threads"] == 2]
-            for p in two:
-                print(f"2 threads, {p['n_grains']:,} grains: measured {p['measured_ns_per_grain_step']:.1f} ns per "
-                      f"grain-step, parts: " + ", ".join(f"{r['part']} {r['ns_per_grain_step']:.1f}" for r in p["parts"]))
+        if old_rows:
+            print("Before and after:\n")
+            print(speedup_table(rows, old_rows) + "\n")
+        for threads in (1, 2):
+            if any(p["threads"] == threads for p in profiles):
+                print(f"Profile, {threads} thread(s):\n")
+                print(profile_table(profiles, old_profiles, threads) + "\n")
     return 0
 
 
