@@ -1,4 +1,4 @@
-"""Tests of bandsim.analysis on synthetic fields with known answers (tests/synthetic.py)."""
+"""Tests of bandsim.analysis on synthetic fields with known answers (bandsim.synthetic)."""
 
 import ast
 import json
@@ -10,7 +10,7 @@ import pytest
 from scipy.stats import binom
 
 import bandsim
-import synthetic as syn
+from bandsim import synthetic as syn
 from bandsim.analysis import (
     analyze,
     analyze_file,
@@ -22,7 +22,6 @@ from bandsim.analysis import (
     delta_seg_mixed,
     delta_seg_series,
     detect_oscillation,
-    false_positive_rate,
     final_profile,
     oscillation_from_dataset,
     phase_bands,
@@ -178,9 +177,16 @@ def test_transient_is_skipped():
         assert detect_oscillation(cs, rot, transient_fraction=skip).oscillating is found, (frac, skip)
 
 
+def _false_positive_rate(field, n_trials: int, seed: int) -> float:
+    """Fraction of the fields ``field(rng) -> (cs, rotation)`` called oscillating."""
+    streams = np.random.SeedSequence(seed).spawn(n_trials)
+    return float(np.mean([detect_oscillation(*field(np.random.default_rng(ss))).oscillating for ss in streams]))
+
+
 def test_false_positive_rate_below_bound():
-    rate = false_positive_rate(n_trials=100, seed=2024)
-    assert rate <= FPR_BOUND
+    """Still random band patterns with Poisson noise (40 slices, 400 samples every 0.5 rev)."""
+    size = syn.Size("test", 10_000, 40, 200.0, 0.5, 0.2)
+    assert _false_positive_rate(lambda rng: syn.null_field(rng, size, "still"), 100, 2024) <= FPR_BOUND
 
 
 def test_false_positive_rate_worst_case_noise():
@@ -189,7 +195,7 @@ def test_false_positive_rate_worst_case_noise():
     def one_slice(rng):
         return rng.normal(100.0, 10.0, size=(300, 1)), 0.5 * np.arange(300)
 
-    assert false_positive_rate(n_trials=150, seed=7, field_factory=one_slice) <= FPR_BOUND
+    assert _false_positive_rate(one_slice, 150, 7) <= FPR_BOUND
 
 
 def test_short_record_not_tested():
@@ -444,7 +450,7 @@ def test_runs_frame_from_analyze():
     assert len(table) == 1 and table["n_seeds"].iloc[0] == 2
 
 
-# ==== issue 10: calls that survive growth, plateaus, steps, merging and counting noise ============
+# ==== calls that survive growth, plateaus, steps, merging and counting noise =====================
 # Fields at 0.1-revolution sampling (the study's), 80 slices of 5 mm, 16,000 small beads.
 
 from bandsim import cli  # noqa: E402
@@ -461,26 +467,14 @@ from bandsim.analysis import (  # noqa: E402
     radial_core_series,
     RunFileError,
 )
-from bandsim.analysis.rates import (  # noqa: E402
-    SIZES,
-    band_count_accuracy,
-    detection_rates,
-    false_band_rates,
-    false_positive_rates,
-)
-
-LEGACY = dict(detrend="linear", min_cycles=2, peak="any")  # the criterion before issue 10
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_growth_then_plateau_is_not_an_oscillation(seed):
-    """The shape of the paper's Fig. 2 (a rise, then a sharp plateau) is not oscillating; the
-    earlier straight-line detrend called it oscillating with a period of half the record."""
+    """The shape of the paper's Fig. 2 (a rise, then a sharp plateau) is not oscillating."""
     ds = syn.growth_then_plateau(t_plateau=100.0, sample_every_rev=0.1, seed=seed)
     res = oscillation_from_dataset(ds)
     assert not res.oscillating and res.strength < 0.25 * res.threshold
-    legacy = oscillation_from_dataset(ds, **LEGACY)
-    assert legacy.oscillating and legacy.period_rotations == pytest.approx(80.0, rel=0.05)
 
 
 @pytest.mark.parametrize("make", [
@@ -816,14 +810,27 @@ def test_merging_without_snapshots_is_an_input_error():
         merging_shares(syn.still_bands(n_rev=10.0), 5.0)
 
 
-# ---- the rates module runs (the full tables: benchmarks/analysis_rates.py) ------------------------
+# ---- the rates harness runs (the full tables: benchmarks/analysis_rates.py) -----------------------
 
 
-def test_rates_module_smoke():
-    size = SIZES["default"]
-    fp = false_positive_rates([size], scenarios=["plateauing", "merging"], n_trials=3, criteria=["new"])
-    assert [r["flagged"] for r in fp] == [0, 0]
-    det = detection_rates(size, [3e-3], [2.0], kinds=("position",), n_trials=3)
-    assert det[0]["rate"] == 1.0
-    assert false_band_rates([size], n_trials=5, noises=("frozen",))[0]["false"] == 0
-    assert band_count_accuracy([size], contrasts=(1.0,), n_trials=5)[0]["exact"] == 1.0
+def _benchmark(name):
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_rates_harness_smoke(tmp_path):
+    rates = _benchmark("analysis_rates")
+    size = syn.Size("small", 5800, 42, 22.0, 0.1, 0.2)
+    fp = rates.false_positive_rates([size], n_trials=2, seed=1)
+    assert len(fp) == len(syn.NULL_SCENARIOS) and all(r["flagged"] == 0 for r in fp)
+    assert rates.false_band_rates([size], n_trials=5, seed=1, noises=("frozen",))[0]["false"] == 0
+    assert rates.band_count_accuracy([size], n_trials=5, seed=1, contrasts=(1.0,))[0]["exact"] == 1.0
+    doc = tmp_path / "doc.md"
+    doc.write_text("a\n<!-- table: t1 -->\nold\n<!-- /table -->\nb\n<!-- table: t2 -->\nkeep\n<!-- /table -->\n")
+    assert rates.render_docs(doc, {"t1": "| new |"}) == ["t1"]
+    assert doc.read_text() == "a\n<!-- table: t1 -->\n| new |\n<!-- /table -->\nb\n<!-- table: t2 -->\nkeep\n<!-- /table -->\n"

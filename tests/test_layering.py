@@ -21,7 +21,7 @@ LEVELS = {
     "kernels": 1,
     "system": 2, "fill": 2, "observe": 2, "store": 2, "checkpoint": 2,
     "runner": 3, "collide": 3, "bench": 3,
-    "analysis": 4, "plots": 4,
+    "analysis": 4, "plots": 4, "synthetic": 4,
     "study": 5, "cli": 5, "accuracy": 5,
 }
 
@@ -64,7 +64,7 @@ def test_engine_is_derived_and_complete():
 
 def test_analysis_and_plots_never_import_the_engine():
     engine = set(provenance.engine_modules())
-    readers = [m for m in _modules() if m.startswith(("bandsim.analysis", "bandsim.plots"))]
+    readers = [m for m in _modules() if m.startswith(("bandsim.analysis", "bandsim.plots", "bandsim.synthetic"))]
     assert len(readers) >= 7
     for module in readers:
         assert not provenance.bandsim_imports(module) & engine, module

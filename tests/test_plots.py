@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import synthetic as syn
+from bandsim import synthetic as syn
 from bandsim import plots
 from bandsim.analysis import delta_seg_mixed, delta_seg_series, phase_bands, phase_oscillation
 

@@ -26,7 +26,8 @@ import pandas as pd
 from .bands import _merge_narrow, _runs, _to_bands, mixed_expectation
 from .segregation import slice_edges
 
-__all__ = ["has_radial_profiles", "core_index", "l_band_mask", "radial_core_series", "radial_core_per_band"]
+__all__ = ["has_radial_profiles", "core_index", "l_band_mask", "radial_core_series", "radial_core_per_band",
+           "core_index_early"]
 
 
 def has_radial_profiles(ds) -> bool:
@@ -136,4 +137,25 @@ def radial_core_per_band(ds, bands, sample_mask) -> list[dict]:
         out.append(dict(band=k, z_from_m=float(edges[start]), z_to_m=float(edges[stop]),
                         core=float(np.nanmean(cores)) if np.isfinite(cores).any() else None,
                         s_share=float(np.nanmean(shares)) if np.isfinite(shares).any() else None))
+    return out
+
+
+def core_index_early(ds, from_rev: float = 5.0, to_rev: float = 10.0, min_width: int = 2) -> dict:
+    """The index in the L-band slices while the bands are young, against the mixed bed's.
+
+    radial_core_l_bands_early: mean of ``radial_core_series``' core_l_bands over the samples
+    from ``from_rev`` to ``to_rev``; radial_core_mixed_bed: the same index over every slice at the
+    first sample (rotation start: the poured, mixed bed); both None without r_mean_s / r_mean_l.
+    """
+    series = radial_core_series(ds, min_width=min_width)
+    out = dict(radial_core_l_bands_early=None, radial_core_early_rev=[float(from_rev), float(to_rev)],
+               radial_core_mixed_bed=None)
+    if not len(series):
+        return out
+    rot = series["rotation"].to_numpy(float)
+    early = series["core_l_bands"].to_numpy(float)[(rot >= from_rev) & (rot <= to_rev)]
+    if np.isfinite(early).any():
+        out["radial_core_l_bands_early"] = float(np.nanmean(early))
+    first = float(series["core_all"].iloc[int(np.argmin(rot))])
+    out["radial_core_mixed_bed"] = first if np.isfinite(first) else None
     return out

@@ -13,10 +13,12 @@ from pathlib import Path
 
 from .bands import DEFAULT_LEVEL, count_bands, final_window, mixed_expectation
 from .caps import cap_layers
-from .core import radial_core_per_band, radial_core_series
+from .core import core_index_early, radial_core_per_band, radial_core_series
 from .motion import band_motion_summary, band_tracks, halves_phase
 from .oscillation import DEFAULT_MIN_CYCLES, detect_oscillation
 from .segregation import delta_seg_mixed, delta_seg_series, slice_edges
+from .spectra import SEGMENT_REV, halves_band_variance, paper_descriptors
+from .timeline import band_count_timeline, pattern_and_merging, window_before_merging
 
 __all__ = [
     "REQUIRED_ATTRS",
@@ -132,10 +134,12 @@ def analyze_dataset(
     """All one-run metrics as a JSON-serialisable dict (plain floats, ints, bools, str, None).
 
     ``window`` = (from_rev, to_rev), either end None for the record's: the window of the
-    time-resolved tests (oscillation, band motion, phase of the halves); default (None) the
-    record after its first ``transient_fraction`` of the revolutions. The final state (bands,
-    Delta_seg, cap layers, radial core) is always the last ``last_fraction`` of the record.
-    docs/analysis.md defines every key.
+    time-resolved tests (oscillation, band motion, phase of the halves, band-limited
+    fluctuations); default (None) the run's own ``pre_merging_window`` (from where the band
+    pattern forms to before its first merging; the record after its first
+    ``transient_fraction`` when no pattern forms). The final state (bands, Delta_seg, cap
+    layers, radial core) is always the last ``last_fraction`` of the record. docs/analysis.md
+    defines every key.
     """
     validate_schema(ds)
     cs = ds["cs"].transpose("time", "z").values
@@ -154,6 +158,11 @@ def analyze_dataset(
     profile = cs[final].mean(axis=0)
     expected, _ = mixed_expectation(z, drum_length, profile.sum(), r_small)
     bands = count_bands(profile, expected=expected, min_width=min_band_width, level=band_level)
+    events = pattern_and_merging(band_count_timeline(ds, min_width=min_band_width, level=band_level))
+    window_source = "given"
+    if window is None:
+        window = window_before_merging(rotation, events, transient_fraction=transient_fraction)
+        window_source = "pre_merging" if events["formed_rev"] is not None else "transient"
     osc = detect_oscillation(cs, rotation, z, transient_fraction=transient_fraction, alpha=alpha, window=window,
                              min_cycles=min_cycles)
     freq = osc.frequency_per_rotation if osc.oscillating else None
@@ -161,6 +170,15 @@ def analyze_dataset(
     tracks, _ = band_tracks(ds, window, transient_fraction, min_band_width, band_level)
     motion = band_motion_summary(tracks, freq, min_cycles)
     inner = [m for m in motion if not m["at_wall"]]
+    window_used = (osc.window_from_rev, osc.window_to_rev)
+    if window_used[1] - window_used[0] >= SEGMENT_REV:
+        fluct = halves_band_variance(ds, window_used)
+        desc = paper_descriptors(ds, window_used, min_width=min_band_width, level=band_level)
+    else:  # shorter than one Welch segment: no band-limited fluctuation is measured
+        fluct = {k: None for k in halves_band_variance(ds, None)}
+        desc = dict(halves=dict(phase_deg=None, coherence=None, dominant_period_rev=None), bands=[], neighbours=[],
+                    periods_rev=None, l_band_position_rms_m=None, l_band_width_rms_m=None,
+                    s_band_position_rms_m=None, s_band_width_rms_m=None)
 
     radial = None
     if "radial_segregation" in ds.data_vars:
@@ -209,6 +227,21 @@ def analyze_dataset(
         "oscillation_min_cycles": osc.min_cycles,
         "window_from_rev": lo,
         "window_to_rev": hi,
+        "window_source": window_source,
+        "pattern_formed_rev": events["formed_rev"],
+        "n_bands_formed": events["n_bands_formed"],
+        "merging_rev": events["merging_rev"],
+        "last_before_merging_rev": events["last_before_merging_rev"],
+        **fluct,
+        "halves_cross_phase_deg": desc["halves"]["phase_deg"],
+        "halves_coherence": desc["halves"]["coherence"],
+        "halves_dominant_period_rev": desc["halves"]["dominant_period_rev"],
+        "l_band_position_rms_m": desc["l_band_position_rms_m"],
+        "l_band_width_rms_m": desc["l_band_width_rms_m"],
+        "s_band_position_rms_m": desc["s_band_position_rms_m"],
+        "s_band_width_rms_m": desc["s_band_width_rms_m"],
+        "band_fluctuations": desc["bands"],
+        "neighbour_fluctuations": desc["neighbours"],
         **phase,
         "band_motion": motion,
         "l_band_position_amplitude_m": _mean_or_none([m["centre_amplitude_m"] for m in inner if m["species"] == "L"]),
@@ -219,6 +252,7 @@ def analyze_dataset(
         "radial_segregation": radial,
         "radial_core_l_bands": _mean_or_none(list(core_final)),
         "radial_core_per_l_band": per_band,
+        **core_index_early(ds, min_width=min_band_width),
         "drum_length": drum_length,
         "rotation_rate": float(ds.attrs["rotation_rate"]),
         "n_small": ds.attrs["n_small"],
@@ -237,8 +271,8 @@ def analyze_dataset(
             "band_level": band_level,
             "min_cycles": min_cycles,
             "cap_level": cap_level,
-            "oscillation_detrend": osc.detrend,
-            "oscillation_peak": osc.peak,
+            "window_source": window_source,
+            "fluctuation_periods_rev": desc["periods_rev"],
         },
     }
     return _plain(out)

@@ -12,9 +12,8 @@ rates behind every choice):
    count, which band motion leaves unchanged), times a Hann window in time. The running median
    of a monotone sequence is the sequence itself, so growth, plateaus, steps and merging (each
    slice's count evolving monotonically) leave no residual, whereas an oscillation spanning
-   two or more periods of the median's width has a median near its mean and survives. A
-   straight-line detrend (the earlier method) leaves a kink or a step as power in the lowest
-   frequency bins, which were then called an oscillation.
+   two or more periods of the median's width has a median near its mean and survives (a
+   straight-line detrend leaves a kink or a step as power in the lowest frequency bins).
 3. 2-D spectrum P(f, k) = |FFT_t,z|^2 (f in cycles per revolution, k in cycles per metre), and
    its k-integrated temporal spectrum S(f) = sum_k P(f, k) / n_z (Parseval: the sum over slices
    of the per-slice periodograms), so that a band oscillation at any wavenumber (a moving
@@ -47,8 +46,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-import pandas as pd
-from scipy import signal
+from scipy import ndimage, signal
 from scipy.interpolate import interp1d
 from scipy.optimize import brentq
 
@@ -65,8 +63,6 @@ __all__ = [
     "significance_threshold",
     "detect_oscillation",
     "oscillation_from_dataset",
-    "stationary_band_field",
-    "false_positive_rate",
 ]
 
 MIN_TESTED_BINS = 8
@@ -83,8 +79,7 @@ class OscillationResult:
     frequency_per_rotation (cycles/rev) and wavenumber_per_m (|k| of the strongest 2-D cell at
     that frequency, cycles/m) of the peak. n_samples: samples in the tested record.
     n_tests: number of tested frequency bins. window_from_rev, window_to_rev: the analysed
-    window (rev). min_cycles: cycles required inside it. detrend: "median" or "linear". peak:
-    "local_max" or "any". floor_low: untested bins below the tested ones in the floor fit.
+    window (rev). min_cycles: cycles required inside it.
     """
 
     oscillating: bool
@@ -98,9 +93,6 @@ class OscillationResult:
     window_from_rev: float | None = None
     window_to_rev: float | None = None
     min_cycles: int = DEFAULT_MIN_CYCLES
-    detrend: str = "median"
-    peak: str = "local_max"
-    floor_low: int = 2
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -166,35 +158,27 @@ def uniform_record(cs, rotation, transient_fraction: float = 0.2, window=None):
 def running_median_trend(x, width: int) -> np.ndarray:
     """Per-column centred running median in time (axis 0) over ``width`` samples (made odd).
 
-    The record is padded at both ends with its first and last rows (so a monotone column is
-    reproduced exactly, ends included: the median of a monotone window is its centre). pandas'
-    rolling median (a skip list, O(n log width)) does the work.
+    The record is extended at both ends by its first and last rows (``mode="nearest"``), so a
+    monotone column is reproduced exactly, ends included: the median of a monotone window is its
+    centre. The same as ``ndimage.median_filter(x, size=(width, 1), mode="nearest")``, column by
+    column: scipy's one-dimensional filter is an order of magnitude faster than the n-d one.
     """
     x = np.asarray(x, dtype=float)
     n = x.shape[0]
     width = int(max(1, min(width, 2 * n - 1)))
     width += 1 - width % 2
-    half = width // 2
-    flat = x.reshape(n, -1)
-    padded = np.concatenate([np.repeat(flat[:1], half, axis=0), flat, np.repeat(flat[-1:], half, axis=0)])
-    med = pd.DataFrame(padded).rolling(width, center=True).median().to_numpy()[half : half + n]
-    return med.reshape(x.shape)
+    return np.apply_along_axis(ndimage.median_filter, 0, x, size=width, mode="nearest")
 
 
-def fluctuation_field(x, detrend: str = "median", min_cycles: int = DEFAULT_MIN_CYCLES) -> np.ndarray:
+def fluctuation_field(x, min_cycles: int = DEFAULT_MIN_CYCLES) -> np.ndarray:
     """The field whose spectrum is tested (same units as ``x``, (n_t, n_z)).
 
-    detrend "median": minus a per-slice running median of width 2 n_t / min_cycles (twice the
-    longest tested period); "linear": minus a per-slice straight line (the earlier method).
-    Then minus the mean over slices at each time (the k = 0 mode), times a periodic Hann window.
+    ``x`` minus a per-slice running median of width 2 n_t / min_cycles (twice the longest tested
+    period), minus the mean over slices at each time (the k = 0 mode), times a periodic Hann
+    window.
     """
     x = np.asarray(x, dtype=float)
-    if detrend == "median":
-        y = x - running_median_trend(x, int(round(2 * x.shape[0] / max(1, min_cycles))))
-    elif detrend == "linear":
-        y = signal.detrend(x, axis=0, type="linear")
-    else:
-        raise ValueError(f"detrend = {detrend!r}; allowed: 'median', 'linear'")
+    y = x - running_median_trend(x, int(round(2 * x.shape[0] / max(1, min_cycles))))
     if y.shape[1] > 1:
         y = y - y.mean(axis=1, keepdims=True)
     return y * signal.windows.hann(x.shape[0], sym=False)[:, None]
@@ -227,7 +211,7 @@ def _l1_polyfit(a, y, n_iter: int = 100) -> np.ndarray:
         r = y - a @ beta
         sw = 1.0 / np.sqrt(np.maximum(np.abs(r), 1e-6))
         new = np.linalg.lstsq(a * sw[:, None], y * sw, rcond=None)[0]
-        done = np.allclose(new, beta, rtol=0, atol=1e-9)
+        done = bool(np.all(np.abs(new - beta) <= 1e-9))
         beta = new
         if done:
             break
@@ -306,9 +290,6 @@ def detect_oscillation(
     alpha: float = 0.01,
     window=None,
     min_cycles: int = DEFAULT_MIN_CYCLES,
-    detrend: str = "median",
-    peak: str = "local_max",
-    floor_low: int | None = None,
 ) -> OscillationResult:
     """Detect oscillating bands in a space-time field (module docstring gives the method).
 
@@ -321,11 +302,6 @@ def detect_oscillation(
     alpha : family-wise false-alarm probability (worst case) that sets the threshold K.
     window : (from_rev, to_rev) analysed window in revolutions (None: after the transient).
     min_cycles : full cycles the window must hold at the longest tested period (4).
-    detrend : "median" (default) or "linear" (the earlier method, kept for comparison).
-    peak : "local_max" (default: only bins where S(f) is a local maximum can be the peak) or
-        "any" (the earlier method).
-    floor_low : untested bins below the tested range included in the floor fit (default
-        FLOOR_EXTRA_LOW = 2; 0: the earlier method).
     """
     if int(min_cycles) < 1:
         raise ValueError(f"min_cycles = {min_cycles!r}; allowed: integer >= 1")
@@ -334,13 +310,11 @@ def detect_oscillation(
     x, step = uniform_record(cs, rotation, transient_fraction, window)
     n_t, n_z = x.shape
     bins = tested_bins(n_t, min_cycles)
-    floor_low = FLOOR_EXTRA_LOW if floor_low is None else int(floor_low)
-    meta = dict(window_from_rev=lo, window_to_rev=hi, min_cycles=int(min_cycles), detrend=detrend, peak=peak,
-                floor_low=floor_low)
+    meta = dict(window_from_rev=lo, window_to_rev=hi, min_cycles=int(min_cycles))
     none = OscillationResult(False, None, None, None, None, None, int(n_t), int(bins.size), **meta)
     if bins.size < MIN_TESTED_BINS or not np.isfinite(step):
         return none
-    y = fluctuation_field(x, detrend, min_cycles)
+    y = fluctuation_field(x, min_cycles)
     scale = np.abs(x).mean() + 1.0
     if np.sqrt(np.mean(y**2)) <= 1e-9 * scale:  # no fluctuation at all: nothing to detect
         return OscillationResult(False, None, 0.0, None, None, None, int(n_t), int(bins.size), **meta)
@@ -350,7 +324,7 @@ def detect_oscillation(
     s_t = np.maximum(s[bins], 1e-300 + 1e-30 * s[bins].max())
     # the floor is fitted over the tested bins and up to FLOOR_EXTRA_LOW bins below them, so that
     # the lowest tested bins are not at the end of the fitted range
-    fbins = np.arange(max(1, int(bins[0]) - floor_low), int(bins[-1]) + 1)
+    fbins = np.arange(max(1, int(bins[0]) - FLOOR_EXTRA_LOW), int(bins[-1]) + 1)
     off = int(bins[0] - fbins[0])
     s_f = np.maximum(s[fbins], 1e-300 + 1e-30 * s[bins].max())
     background, leverage = noise_floor(f[fbins], s_f)
@@ -361,10 +335,7 @@ def detect_oscillation(
     # slope, not a peak
     left = s[bins - 1]
     right = s[np.minimum(bins + 1, s.size - 1)]
-    if peak == "local_max":
-        ratio = np.where((s[bins] >= left) & (s[bins] >= right), ratio, 0.0)
-    elif peak != "any":
-        raise ValueError(f"peak = {peak!r}; allowed: 'local_max', 'any'")
+    ratio = np.where((s[bins] >= left) & (s[bins] >= right), ratio, 0.0)
     best = int(np.argmax(ratio))
     strength = float(ratio[best])
     if strength < threshold:
@@ -387,8 +358,7 @@ def detect_oscillation(
 
 
 def oscillation_from_dataset(ds, transient_fraction: float = 0.2, alpha: float = 0.01, window=None,
-                             min_cycles: int = DEFAULT_MIN_CYCLES, detrend: str = "median",
-                             peak: str = "local_max", floor_low: int | None = None) -> OscillationResult:
+                             min_cycles: int = DEFAULT_MIN_CYCLES) -> OscillationResult:
     """``detect_oscillation`` on the cs(time, z) of a run Dataset (docs/schema.md)."""
     return detect_oscillation(
         ds["cs"].transpose("time", "z").values,
@@ -398,65 +368,4 @@ def oscillation_from_dataset(ds, transient_fraction: float = 0.2, alpha: float =
         alpha=alpha,
         window=window,
         min_cycles=min_cycles,
-        detrend=detrend,
-        peak=peak,
-        floor_low=floor_low,
     )
-
-
-def stationary_band_field(
-    rng,
-    n_samples: int = 400,
-    n_slices: int = 40,
-    n_small: int = 10_000,
-    step_rotations: float = 0.5,
-    core_fraction: float = 0.0,
-):
-    """Still bands plus Poisson counting noise: the null model of ``false_positive_rate``.
-
-    Random band pattern (2 n + 1 alternating bands, n = 2..5, S or L at the walls, edges at
-    random positions inside slices), expected small beads per slice proportional to the covered S fraction (pure bands,
-    plus ``core_fraction`` of the S density inside L-bands for a radial core), scaled to
-    ``n_small`` beads; every (time, slice) count is an independent Poisson draw. Returns
-    (cs (n_samples, n_slices) int, rotation (n_samples,) rev).
-    """
-    rng = np.random.default_rng(rng)
-    n_s = int(rng.integers(2, 6))
-    n_edges = 2 * n_s + 2  # S...S with optional L at the walls
-    cuts = np.sort(rng.uniform(0.05, 0.95, size=n_edges - 2))
-    bounds = np.concatenate([[0.0], cuts, [1.0]])
-    s_first = bool(rng.integers(0, 2))
-    edges = np.linspace(0.0, 1.0, n_slices + 1)
-    s_cover = np.zeros(n_slices)
-    for b in range(bounds.size - 1):
-        if (b % 2 == 0) == s_first:
-            lo, hi = bounds[b], bounds[b + 1]
-            s_cover += np.clip(np.minimum(edges[1:], hi) - np.maximum(edges[:-1], lo), 0, None)
-    s_cover /= np.diff(edges)
-    density = s_cover + core_fraction * (1.0 - s_cover)
-    expected = n_small * density / density.sum()
-    cs = rng.poisson(np.broadcast_to(expected, (n_samples, n_slices)))
-    return cs, step_rotations * np.arange(n_samples)
-
-
-def false_positive_rate(
-    n_trials: int = 100,
-    seed: int = 0,
-    field_factory=None,
-    field_kwargs: dict | None = None,
-    **detect_kwargs,
-) -> float:
-    """Fraction (0..1) of null fields flagged as oscillating by ``detect_oscillation``.
-
-    ``field_factory(rng, **field_kwargs) -> (cs, rotation)`` draws one null field (default:
-    ``stationary_band_field``, still bands plus Poisson noise); trials use independent streams
-    spawned from ``seed``. Extra keyword arguments go to ``detect_oscillation``.
-    """
-    factory = stationary_band_field if field_factory is None else field_factory
-    kwargs = field_kwargs or {}
-    streams = np.random.SeedSequence(seed).spawn(int(n_trials))
-    flagged = 0
-    for ss in streams:
-        cs, rotation = factory(np.random.default_rng(ss), **kwargs)
-        flagged += bool(detect_oscillation(cs, rotation, **detect_kwargs).oscillating)
-    return flagged / int(n_trials)

@@ -1,26 +1,43 @@
-"""Synthetic run files following docs/schema.md exactly, with known answers.
+"""Synthetic run files: band fields c_s(z, t) in the run-file schema (docs/schema.md), with known answers.
 
-Band patterns are given as band boundaries along z (m) for every sample: an array
-(n_time, n_bands + 1) from 0 to drum_length; species alternate from ``s_first``. The expected
-number of small beads in a slice is proportional to the fraction of the slice covered by
-S-bands (pure bands; ``core_fraction`` adds a radial core of that relative density inside
-L-bands), scaled to ``n_small``; large beads fill the complement, scaled to ``n_large``.
-Counts are then Poisson draws (``noise="poisson"``) or the rounded expectation
-(``noise="none"``). Nothing here imports the engine or the analysis.
+One generator serves the tests, ``benchmarks/analysis_rates.py`` and
+``benchmarks/detectable_amplitude.py``. It imports nothing from the engine or the analysis.
+
+Band patterns are band boundaries along z (m) for every sample: an array (n_time, n_bands + 1)
+from 0 to the drum length; species alternate from ``s_first``. The expected number of small
+beads in a slice is proportional to the fraction of the slice covered by S-bands (pure bands;
+``core_fraction`` adds a radial core of that relative density inside L-bands), blended with a
+uniform mixture by the segregation contrast a (0 mixed, 1 the bands), optionally restricted to
+where a small bead's centre can lie ([R_S, l - R_S]: the excluded volume at the caps), and scaled
+to ``n_small``; large beads fill the complement. Counts are Poisson draws, the rounded
+expectation, one frozen multinomial snapshot, or Gaussian noise correlated in time.
+
+Sections: slices and counts; scenarios with known answers (still, moving, breathing, growing,
+stepping and merging bands); random patterns at a study's size with the non-oscillating
+evolutions a detector must not flag and band edges moving as sinusoids or as narrow-band random
+processes (``edge_motion``); bead positions for schema version 2 (radial profiles, cap
+histograms, particle snapshots).
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
+from scipy import signal
 
 ROTATION_RATE = 0.5  # rev/s, as in the paper
 DRUM_LENGTH = 0.40  # m, runs B and C
 N_SLICES = 80  # slices of 5 mm
 N_SMALL = 16_000
 N_LARGE = 2_000  # N_S = 8 N_L
+R_S = 2.4e-3  # m, the paper's small-bead radius
+R_L = 4.8e-3  # m, the paper's large-bead radius
+
+
+# ---- slices and counts -------------------------------------------------------------------------
 
 
 def slice_grid(drum_length: float = DRUM_LENGTH, n_slices: int = N_SLICES):
@@ -32,33 +49,78 @@ def slice_grid(drum_length: float = DRUM_LENGTH, n_slices: int = N_SLICES):
 def s_cover(boundaries, edges, s_first: bool = True) -> np.ndarray:
     """Fraction (0..1) of each slice covered by S-bands, per sample: (n_time, n_slices).
 
-    ``boundaries`` (n_time, n_bands + 1) in m, increasing, from 0 to the drum length.
+    ``boundaries`` (n_time, n_bands + 1) in m, from 0 to the drum length (a band whose right
+    edge has crossed its left one is empty).
     """
     boundaries = np.atleast_2d(np.asarray(boundaries, dtype=float))
     lo_e, hi_e = edges[:-1][None, :], edges[1:][None, :]
     cover = np.zeros((boundaries.shape[0], edges.size - 1))
     first = 0 if s_first else 1
     for b in range(first, boundaries.shape[1] - 1, 2):
-        lo, hi = boundaries[:, b : b + 1], boundaries[:, b + 1 : b + 2]
+        lo = boundaries[:, b : b + 1]
+        hi = np.maximum(boundaries[:, b + 1 : b + 2], lo)
         cover += np.clip(np.minimum(hi_e, hi) - np.maximum(lo_e, lo), 0.0, None)
     return cover / np.diff(edges)[None, :]
 
 
+def accessible_fraction(edges, r_small: float) -> np.ndarray:
+    """Fraction of each slice inside [R_S, l - R_S], where a small bead's centre can lie."""
+    length = edges[-1]
+    acc = np.clip(np.minimum(edges[1:], length - r_small) - np.maximum(edges[:-1], r_small), 0.0, None)
+    return acc / np.diff(edges)
+
+
+def expected_counts(cover, n_small=N_SMALL, contrast=1.0, core_fraction=0.0, accessible=None) -> np.ndarray:
+    """Expected small beads per slice (n_time, n_slices) from the S coverage: mixed (1 - a) plus
+    banded a (a = ``contrast``, per sample or scalar), times the ``accessible`` fraction of each
+    slice (None: all of it), normalised to n_small at every sample."""
+    cover = np.atleast_2d(cover)
+    a = np.broadcast_to(np.asarray(contrast, dtype=float), (cover.shape[0],))[:, None]
+    dens = (1.0 - a) + a * (cover + core_fraction * (1.0 - cover))
+    if accessible is not None:
+        dens = dens * np.asarray(accessible, dtype=float)[None, :]
+    return n_small * dens / dens.sum(axis=1, keepdims=True)
+
+
+def draw_counts(rng, expected, noise: str = "poisson", tau_rev: float = 1.0, step: float = 0.1) -> np.ndarray:
+    """Counts around ``expected`` (n_time, n_slices): "poisson" (independent per sample), "none"
+    (the rounded expectation), "frozen" (one multinomial snapshot for every sample: a bed that does
+    not rearrange) or "ar1" (Gaussian with the Poisson variance and an exponential time
+    correlation of ``tau_rev`` revolutions, samples ``step`` rev apart)."""
+    expected = np.asarray(expected, dtype=float)
+    if noise == "poisson":
+        return rng.poisson(expected)
+    if noise == "none":
+        return np.rint(expected)
+    if noise == "frozen":
+        total = int(round(expected[0].sum()))
+        snap = rng.multinomial(total, expected[0] / expected[0].sum())
+        return np.broadcast_to(snap, expected.shape).copy()
+    if noise == "ar1":
+        rho = np.exp(-step / tau_rev)
+        e = np.empty_like(expected)
+        e[0] = rng.standard_normal(expected.shape[1])
+        kicks = rng.standard_normal(expected.shape) * np.sqrt(1.0 - rho**2)
+        for i in range(1, expected.shape[0]):
+            e[i] = rho * e[i - 1] + kicks[i]
+        return np.clip(np.rint(expected + np.sqrt(expected) * e), 0, None)
+    raise ValueError(f"noise = {noise!r}; allowed: 'poisson', 'none', 'frozen', 'ar1'")
+
+
 def counts_from_cover(cover, n_small=N_SMALL, n_large=N_LARGE, core_fraction=0.0, noise="poisson", rng=None,
                       contrast=1.0):
-    """(cs, cl) int32 counts per slice from S coverage (see module docstring). ``contrast`` (per
-    sample or scalar, 0..1) blends the band pattern with a uniform mixture: 0 mixed, 1 the bands."""
+    """(cs, cl) int32 counts per slice from S coverage (module docstring; no excluded volume).
+    ``contrast`` (per sample or scalar, 0..1) blends the band pattern with a uniform mixture."""
     rng = np.random.default_rng(rng)
     a = np.broadcast_to(np.asarray(contrast, dtype=float), (cover.shape[0],))[:, None]
-    dens_s = (1.0 - a) + a * (cover + core_fraction * (1.0 - cover))
+    exp_s = expected_counts(cover, n_small, contrast, core_fraction)
     dens_l = (1.0 - a) + a * (1.0 - cover)
-    exp_s = n_small * dens_s / dens_s.sum(axis=1, keepdims=True)
     exp_l = n_large * dens_l / np.maximum(dens_l.sum(axis=1, keepdims=True), 1e-300)
     if noise == "poisson":
         return rng.poisson(exp_s).astype(np.int32), rng.poisson(exp_l).astype(np.int32)
     if noise == "none":
         return np.rint(exp_s).astype(np.int32), np.rint(exp_l).astype(np.int32)
-    raise ValueError(noise)
+    raise ValueError(f"noise = {noise!r}; allowed: 'poisson', 'none'")
 
 
 def equal_boundaries(n_bands: int, drum_length: float = DRUM_LENGTH, n_time: int = 1) -> np.ndarray:
@@ -142,6 +204,7 @@ def make_dataset(
 
 
 # ---- scenarios with known answers -------------------------------------------------------------
+
 
 
 def still_bands(n_bands=7, s_first=True, n_rev=100.0, noise="poisson", seed=0, core_fraction=0.0, **kw):
@@ -239,6 +302,200 @@ def mixed(n_rev=100.0, seed=0, n_small=N_SMALL, n_slices=N_SLICES, **kw):
     return make_dataset(cs, cl, rot, n_small=n_small, seed=seed, **kw)
 
 
+# ---- random patterns at a study's size ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Size:
+    """A field's size: small beads, slices over the drum length (m), revolutions recorded (rev)
+    and the sampling step (rev)."""
+
+    name: str
+    n_small: int
+    n_slices: int
+    n_rev: float
+    step: float = 0.1
+    drum_length: float = 0.40
+
+    @property
+    def slice_width(self) -> float:
+        """Slice width (m)."""
+        return self.drum_length / self.n_slices
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Sample revolutions 0, step, ..., n_rev."""
+        return self.step * np.arange(int(round(self.n_rev / self.step)) + 1)
+
+    @property
+    def edges(self) -> np.ndarray:
+        return np.linspace(0.0, self.drum_length, self.n_slices + 1)
+
+    @property
+    def z(self) -> np.ndarray:
+        """Slice centres (m)."""
+        e = self.edges
+        return 0.5 * (e[1:] + e[:-1])
+
+    def label(self) -> str:
+        return (f"{self.n_small:,} small beads, l = {100 * self.drum_length:g} cm ({self.n_slices} slices of "
+                f"{1e3 * self.slice_width:.2f} mm), {self.n_rev:g} rev sampled every {self.step:g} rev")
+
+
+def random_pattern(rng, size: Size, n_bands=None, min_width_slices: int = 3):
+    """(boundaries (n_bands + 1,) m, s_first) of a random alternating band pattern.
+
+    n_bands from {3, 5} on up to 42 slices and {3, 5, 7} above, unless given. Equal volumes of
+    S and L at equal packing: the S-bands together cover half the drum, the L-bands the other
+    half, each band at least ``min_width_slices`` wide; edges anywhere inside slices.
+    """
+    if n_bands is None:
+        n_bands = int(rng.choice([3, 5] if size.n_slices <= 42 else [3, 5, 7]))
+    s_first = bool(rng.integers(0, 2))
+    species = np.array([(b % 2 == 0) == s_first for b in range(n_bands)])
+    half = 0.5 * size.drum_length
+    w_min = min_width_slices * size.slice_width
+    widths = np.empty(n_bands)
+    for sp in (True, False):
+        k = int(np.sum(species == sp))
+        if k * w_min > half:
+            raise ValueError(f"{n_bands} bands of >= {min_width_slices} slices do not fit {size.n_slices} slices")
+        widths[species == sp] = w_min + (half - k * w_min) * rng.dirichlet(np.ones(k))
+    bounds = np.concatenate([[0.0], np.cumsum(widths)])
+    bounds[-1] = size.drum_length
+    return bounds, s_first
+
+
+def size_counts(rng, size: Size, bounds_t, s_first: bool, contrast=1.0, core: float = 0.0,
+                noise: str = "poisson") -> np.ndarray:
+    """Small beads per slice (n_time, n_slices) of a band pattern at ``size``: excluded volume at
+    the caps, ``noise`` as in ``draw_counts``."""
+    exp = expected_counts(s_cover(bounds_t, size.edges, s_first), size.n_small, contrast, core,
+                          accessible_fraction(size.edges, R_S))
+    return draw_counts(rng, exp, noise, step=size.step)
+
+
+def interior_bands(bounds, s_first: bool, species: str) -> list[int]:
+    """Indices b of the interior bands [bounds[b], bounds[b+1]] of a species (any interior if none)."""
+    n = len(bounds) - 1
+    sp = ["S" if (b % 2 == 0) == s_first else "L" for b in range(n)]
+    inner = [b for b in range(1, n - 1) if sp[b] == species]
+    return inner or list(range(1, n - 1))
+
+
+# The non-oscillating evolutions an oscillation call must not flag.
+NULL_SCENARIOS = {
+    "still": "still bands (radial core 0-0.5 of the S density inside L-bands)",
+    "growing": "contrast rising over the whole record, a = 1 - exp(-t/tau), tau = 0.3-1 record",
+    "plateauing": "contrast rising linearly to a sharp plateau at 30-80 % of the record (paper Fig. 2)",
+    "stepped": "contrast jumping once (0.2-0.8 to 1) at 30-90 % of the record, within 0-10 % of it",
+    "merging": "an interior S-band closing within 0.5 rev to half the record, from 30-80 % of it",
+    "growth+merging": "growth to a plateau (10-40 %), then an S-band closing (50-80 %): runs B/C",
+    "wandering": "every inner band edge doing a random walk (0.5 slice rms per 10 rev)",
+    "correlated noise": "still bands with counting noise correlated over 1 rev (AR(1))",
+}
+
+
+def null_field(rng, size: Size, scenario: str):
+    """(cs (n_time, n_slices), rotation (n_time,) rev) of one non-oscillating field of ``scenario``."""
+    rot = size.rotation
+    t = rot / size.n_rev  # 0..1 over the record
+    n_bands = None
+    if scenario in ("merging", "growth+merging"):
+        n_bands = 5 if size.n_slices <= 42 else int(rng.choice([5, 7]))
+    bounds, s_first = random_pattern(rng, size, n_bands)
+    bounds_t = np.tile(bounds, (rot.size, 1))
+    contrast = np.ones(rot.size)
+    core = 0.0
+    noise = "poisson"
+    if scenario == "still":
+        core = rng.uniform(0.0, 0.5)
+    elif scenario == "growing":
+        contrast = 1.0 - np.exp(-t / rng.uniform(0.3, 1.0))
+    elif scenario == "plateauing":
+        contrast = np.minimum(1.0, t / rng.uniform(0.3, 0.8))
+    elif scenario == "stepped":
+        a1, t_s, d = rng.uniform(0.2, 0.8), rng.uniform(0.3, 0.9), rng.uniform(0.0, 0.1)
+        contrast = a1 + (1.0 - a1) * np.clip((t - t_s) / max(d, 1e-9), 0.0, 1.0)
+    elif scenario in ("merging", "growth+merging"):
+        if scenario == "growth+merging":
+            contrast = np.minimum(1.0, t / rng.uniform(0.1, 0.4))
+            t_m = rng.uniform(0.5, 0.8) * size.n_rev
+        else:
+            t_m = rng.uniform(0.3, 0.8) * size.n_rev
+        b = int(rng.choice(interior_bands(bounds, s_first, "S")))
+        centre, half = 0.5 * (bounds[b] + bounds[b + 1]), 0.5 * (bounds[b + 1] - bounds[b])
+        shrink = np.clip((rot - t_m) / rng.uniform(0.5, 0.5 * size.n_rev), 0.0, 1.0)
+        bounds_t[:, b] = centre - half * (1.0 - shrink)
+        bounds_t[:, b + 1] = centre + half * (1.0 - shrink)
+    elif scenario == "wandering":
+        sigma = 0.5 * size.slice_width * np.sqrt(size.step / 10.0)  # 0.5 slice rms after 10 rev
+        walk = np.cumsum(rng.normal(0.0, sigma, size=(rot.size, bounds.size - 2)), axis=0)
+        bounds_t[:, 1:-1] += walk
+        bounds_t[:, 1:-1] = np.clip(bounds_t[:, 1:-1], 0.0, size.drum_length)
+        bounds_t = np.sort(bounds_t, axis=1)
+    elif scenario == "correlated noise":
+        noise = "ar1"
+    else:
+        raise ValueError(f"scenario = {scenario!r}; allowed: {', '.join(NULL_SCENARIOS)}")
+    return size_counts(rng, size, bounds_t, s_first, contrast, core, noise), rot
+
+
+def edge_motion(rng, rotation, period_rev: float, amplitude_m: float, quality=None) -> np.ndarray:
+    """Displacement (m) of a band edge at each revolution of ``rotation`` (uniform steps).
+
+    quality None: a sinusoid amplitude_m sin(2 pi t / T + phi), random phase. quality Q: a
+    narrow-band Gaussian process, white noise through a resonator of centre frequency 1/T and
+    bandwidth (1/T)/Q (``scipy.signal.iirpeak``: -3 dB points 1/T (1 +- 1/(2Q))), started long
+    before the record (10 Q periods) so that it is stationary, scaled to the ensemble rms
+    amplitude_m / sqrt(2) of the sinusoid (equal mean power): its amplitude and phase wander on
+    a time scale of about Q T / pi, so a record of a few periods holds a few coherent cycles.
+    """
+    rotation = np.asarray(rotation, dtype=float)
+    if quality is None:
+        return amplitude_m * np.sin(2 * np.pi * rotation / period_rev + rng.uniform(0, 2 * np.pi))
+    if not quality > 0:
+        raise ValueError(f"quality = {quality!r}; allowed: > 0")
+    step = float(rotation[1] - rotation[0])
+    b, a = signal.iirpeak(1.0 / period_rev, float(quality), fs=1.0 / step)
+    impulse = signal.lfilter(b, a, np.r_[1.0, np.zeros(int(round(50 * quality * period_rev / step)))])
+    burn = int(round(10 * quality * period_rev / step))
+    x = signal.lfilter(b, a, rng.standard_normal(burn + rotation.size))[burn:]
+    return amplitude_m / np.sqrt(2.0) * x / np.sqrt(np.sum(impulse**2))
+
+
+def oscillating_field(rng, size: Size, amplitude_m: float, period_rev: float, kind: str = "position",
+                      quality=None, noise: str = "poisson"):
+    """(cs, rotation) of still pure bands with one interior band oscillating (``edge_motion``).
+
+    kind "position": both edges of an interior L-band move by d(t) (constant width); "width":
+    the edges of an interior S-band move apart and together by d(t) each (fixed centre).
+    ``quality`` None: sinusoid of amplitude ``amplitude_m``; Q: narrow-band random process of
+    the same mean power. Random pattern and phase.
+    """
+    rot = size.rotation
+    bounds, s_first = random_pattern(rng, size)
+    b = int(rng.choice(interior_bands(bounds, s_first, "L" if kind == "position" else "S")))
+    d = edge_motion(rng, rot, period_rev, amplitude_m, quality)
+    bounds_t = np.tile(bounds, (rot.size, 1))
+    if kind == "position":
+        bounds_t[:, b] += d
+        bounds_t[:, b + 1] += d
+    elif kind == "width":
+        bounds_t[:, b] -= d
+        bounds_t[:, b + 1] += d
+    else:
+        raise ValueError(f"kind = {kind!r}; allowed: 'position', 'width'")
+    return size_counts(rng, size, bounds_t, s_first, noise=noise), rot
+
+
+def field_dataset(cs, size: Size, **kw) -> xr.Dataset:
+    """A run Dataset (``make_dataset``) of a field drawn at ``size``."""
+    return make_dataset(cs, rotation=size.rotation, drum_length=size.drum_length, n_small=size.n_small,
+                        n_large=size.n_small // 8, **kw)
+
+
+
 # ---- schema version 2: bead positions, surface-gap histograms, radial profiles, snapshots ------
 #
 # ``particle_run`` places every bead explicitly at every sample (independent draws per sample):
@@ -252,8 +509,6 @@ def mixed(n_rev=100.0, seed=0, n_small=N_SMALL, n_slices=N_SLICES, **kw):
 # beads out of contact; "L" the other way round. Everything the analysis reads is then computed
 # from the positions as docs/schema.md (version 2) defines it.
 
-R_S = 2.4e-3  # m
-R_L = 4.8e-3  # m
 BED_RADIUS = 0.03  # m, radius of the synthetic bed's cross-section
 
 
@@ -436,3 +691,22 @@ def merging_snapshots():
     ds = make_dataset(cs, cl, np.array([0.0, 40.0, 110.0, 120.0]), drum_length=length,
                           n_small=int((species == 0).sum()), n_large=int((species == 1).sum()))
     return add_snapshots(to_v2(ds), [40.0, 110.0], snaps, species)
+
+
+def core_snapshots(bounds=(0.0, 0.05, 0.15, 0.2), s_first=False, core_fraction=0.3, core_radius_ratio=0.5,
+                   snapshot_rotation=(4.0, 5.0, 6.0), n_small=4000, n_large=500, drum_length=0.2, n_slices=40,
+                   seed=0):
+    """A schema-v2 Dataset with particle snapshots of a known radial core: still bands (default
+    L S L, 5-15 cm the S-band), a fraction ``core_fraction`` of the S density inside the L-bands
+    sitting in a disc of ``core_radius_ratio`` times BED_RADIUS (the large beads fill the whole
+    disc), sampled every 0.5 rev up to the last snapshot; every snapshot a fresh placement."""
+    rng = np.random.default_rng(seed)
+    snaps = np.asarray(snapshot_rotation, float)
+    rotation = rotations(float(snaps.max()), 0.5)
+    ds = particle_run([list(bounds)], s_first=s_first, n_small=n_small, n_large=n_large, drum_length=drum_length,
+                      n_slices=n_slices, rotation=rotation, core_fraction=core_fraction,
+                      core_radius_ratio=core_radius_ratio, seed=seed)
+    placed = [place_beads(rng, np.asarray(bounds, float), s_first, n_small, n_large, drum_length, core_fraction,
+                          core_radius_ratio) for _ in snaps]
+    positions = np.stack([np.column_stack([x, y, z]) for x, y, z, _ in placed])
+    return add_snapshots(ds, snaps, positions, placed[0][3])

@@ -1,0 +1,308 @@
+"""Band-limited fluctuations of a run's descriptors: the partial Delta_seg halves, each band's position and width.
+
+The paper reads run C's oscillation off its descriptors: Delta_seg_left and Delta_seg_right
+fluctuate out of phase, an L-band moves at constant width, an S-band breathes at a fixed
+position, neighbours of a kind are out of phase. Here each descriptor is a time series over the
+analysis window, and its fluctuation is measured the same way for every one:
+
+* detrend: minus a centred running mean over ``detrend_rev`` (6 rev; near the window's ends over
+  the samples there are), so that growth, plateaus and slow drifts leave no residual at periods
+  below a few revolutions;
+* spectrum: Welch's estimate of the power spectral density (``scipy.signal.welch``: Hann
+  segments of ``segment_rev`` = 6 rev, half overlapping), in (unit of the series)^2 per cycle
+  per revolution;
+* band-limited variance over periods [T1, T2] (rev): the sum of the spectrum times the
+  frequency step over the bins with T1 <= 1/f <= T2 (periods of 2-5 rev: the bins at 1/3 and 1/2
+  cycle per rev; 2-10 rev adds 1/6); its degrees of freedom nu = 2 K_eff m / 1.5 (m bins, 1.5 the
+  Hann window's equivalent noise bandwidth in bins, K_eff = K / (1 + 2 (1 - 1/K) 0.167^2) for K
+  half-overlapping Hann segments: Welch 1967), so that the estimate is about nu^-1 chi^2_nu
+  times the true value.
+
+The partial functions are the paper's (``delta_seg_left_paper``, ``delta_seg_right_paper``,
+divided by l). The measure of the halves (``halves_band_variance``) is the mean of the two
+halves' band-limited variances. ``cs_spectrum_2d`` is the (frequency, wavenumber) spectrum of
+the space-time field c_s(z, t) with the same detrend and segments, for the comparative test.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+from scipy import signal
+
+from .motion import band_tracks
+from .oscillation import analysis_window
+from .segregation import delta_seg_series
+
+__all__ = [
+    "DETREND_REV",
+    "SEGMENT_REV",
+    "PERIOD_BANDS",
+    "detrended",
+    "welch_spectrum",
+    "band_variance",
+    "halves_band_variance",
+    "descriptor_series",
+    "descriptor_spectra",
+    "paper_descriptors",
+    "cs_spectrum_2d",
+]
+
+DETREND_REV = 6.0
+SEGMENT_REV = 6.0
+PERIOD_BANDS = ((2.0, 5.0), (2.0, 10.0))  # rev: the measure's two bands
+HANN_ENBW_BINS = 1.5
+HANN_HALF_OVERLAP_RHO = 0.167  # correlation of two half-overlapping Hann segments' periodograms' amplitudes
+
+
+def band_key(periods) -> str:
+    """Suffix of a period band in metric names: (2, 5) -> "2_5rev"."""
+    lo, hi = periods
+    return f"{lo:g}_{hi:g}rev".replace(".", "p")
+
+
+def _step(rotation) -> float:
+    rotation = np.asarray(rotation, float)
+    if rotation.size < 2:
+        raise ValueError("a record of fewer than 2 samples has no spectrum")
+    return float(np.median(np.diff(rotation)))
+
+
+def _window_mask(rotation, window):
+    lo, hi = analysis_window(rotation, window, 0.0)
+    eps = 1e-9 * max(1.0, abs(hi))
+    return (rotation >= lo - eps) & (rotation <= hi + eps), (lo, hi)
+
+
+def detrended(y, step_rev: float, detrend_rev: float = DETREND_REV) -> np.ndarray:
+    """``y`` minus its centred running mean over ``detrend_rev`` revolutions (samples ``step_rev``
+    apart; shorter windows at the ends). NaN samples are filled by linear interpolation first and
+    stay NaN; all NaN gives all NaN."""
+    y = np.asarray(y, float)
+    ok = np.isfinite(y)
+    if ok.sum() < 2:
+        return np.full_like(y, np.nan)
+    filled = np.interp(np.arange(y.size), np.flatnonzero(ok), y[ok])
+    width = max(1, int(round(detrend_rev / step_rev)))
+    trend = pd.Series(filled).rolling(width, center=True, min_periods=1).mean().to_numpy()
+    out = filled - trend
+    out[~ok] = np.nan
+    return out
+
+
+def welch_spectrum(y, step_rev: float, segment_rev: float = SEGMENT_REV):
+    """(f (cycles/rev), PSD ((unit of y)^2 per cycle/rev), K segments) of a detrended series by
+    Welch's method; NaN samples are replaced by 0 (the series' mean after detrending)."""
+    y = np.nan_to_num(np.asarray(y, float))
+    nper = max(4, int(round(segment_rev / step_rev)))
+    if y.size < nper:
+        raise ValueError(f"a window of {y.size * step_rev:.3g} rev is shorter than one {segment_rev:g}-rev segment")
+    f, p = signal.welch(y, fs=1.0 / step_rev, nperseg=nper)
+    n_seg = 1 + (y.size - nper) // (nper - nper // 2)
+    return f, p, n_seg
+
+
+def _band_bins(f, periods) -> np.ndarray:
+    lo, hi = sorted(float(v) for v in periods)
+    if not lo > 0:
+        raise ValueError(f"periods = {periods!r}; allowed: two periods > 0 (rev)")
+    return (f >= 1.0 / hi - 1e-9) & (f <= 1.0 / lo + 1e-9) & (f > 0)
+
+
+def _dof(n_seg: int, n_bins: int) -> float:
+    k_eff = n_seg / (1.0 + 2.0 * (1.0 - 1.0 / max(n_seg, 1)) * HANN_HALF_OVERLAP_RHO**2)
+    return float(2.0 * k_eff * max(n_bins / HANN_ENBW_BINS, 1.0))
+
+
+def band_variance(y, step_rev: float, periods=(2.0, 10.0), detrend_rev: float = DETREND_REV,
+                  segment_rev: float = SEGMENT_REV) -> tuple[float, float]:
+    """(variance of ``y`` at periods in ``periods`` (rev), in (unit of y)^2; its degrees of
+    freedom) by the module's recipe. NaN when no Welch bin lies in the band."""
+    f, p, n_seg = welch_spectrum(detrended(y, step_rev, detrend_rev), step_rev, segment_rev)
+    m = _band_bins(f, periods)
+    if not m.any():
+        return float("nan"), float("nan")
+    return float(np.sum(p[m]) * (f[1] - f[0])), _dof(n_seg, int(m.sum()))
+
+
+def _halves(ds, window):
+    series = delta_seg_series(ds)
+    rot = series["rotation"].to_numpy(float)
+    mask, (lo, hi) = _window_mask(rot, window)
+    return series.loc[mask].reset_index(drop=True), _step(rot[mask]), (lo, hi)
+
+
+def halves_band_variance(ds, window=None, bands=PERIOD_BANDS) -> dict:
+    """The measure of the partial segregation functions over ``window`` (rev; None: the record):
+    per period band (rev) ``delta_seg_halves_variance_<T1>_<T2>rev`` (mean of the two halves),
+    ``..._left_...``, ``..._right_...`` (each half) and ``..._dof_...`` (degrees of freedom of the
+    mean, the two halves' estimates taken as independent); all dimensionless."""
+    series, step, _ = _halves(ds, window)
+    out = {}
+    for periods in bands:
+        key = band_key(periods)
+        v = {h: band_variance(series[f"delta_seg_{h}_paper"].to_numpy(float), step, periods)
+             for h in ("left", "right")}
+        out[f"delta_seg_halves_variance_{key}"] = 0.5 * (v["left"][0] + v["right"][0])
+        out[f"delta_seg_halves_variance_left_{key}"] = v["left"][0]
+        out[f"delta_seg_halves_variance_right_{key}"] = v["right"][0]
+        out[f"delta_seg_halves_variance_dof_{key}"] = v["left"][1] + v["right"][1]
+    return out
+
+
+def descriptor_series(ds, window=None, min_width: int = 2, level: float = 0.01) -> pd.DataFrame:
+    """The paper's descriptors over ``window`` (rev), one row per sample: rotation (rev),
+    delta_seg_left, delta_seg_right (the paper's partial functions, dimensionless) and, for each
+    band k of the window's mean profile (``band_tracks``), ``band<k>_<S|L>_centre_m`` and
+    ``band<k>_<S|L>_width_m`` (m; NaN where the edge is lost)."""
+    series, _, (lo, hi) = _halves(ds, window)
+    out = pd.DataFrame({"rotation": series["rotation"], "delta_seg_left": series["delta_seg_left_paper"],
+                        "delta_seg_right": series["delta_seg_right_paper"]})
+    tracks, _ = band_tracks(ds, (lo, hi), 0.0, min_width, level)
+    for k, g in tracks.groupby("band", sort=True):
+        name = f"band{int(k)}_{g['species'].iloc[0]}"
+        for q in ("centre", "width"):
+            out[f"{name}_{q}_m"] = np.interp(out["rotation"], g["rotation"].to_numpy(float),
+                                             g[f"{q}_m"].to_numpy(float))
+    return out
+
+
+def descriptor_spectra(series: pd.DataFrame, segment_rev: float = SEGMENT_REV,
+                       detrend_rev: float = DETREND_REV) -> pd.DataFrame:
+    """Welch spectrum of every column of ``descriptor_series`` (detrended as the module says):
+    columns frequency_per_rev, period_rev and one PSD column per descriptor ((unit)^2 per cycle/rev)."""
+    step = _step(series["rotation"])
+    cols = [c for c in series.columns if c != "rotation"]
+    out = {}
+    for c in cols:
+        f, p, _ = welch_spectrum(detrended(series[c].to_numpy(float), step, detrend_rev), step, segment_rev)
+        out[c] = p
+    df = pd.DataFrame({"frequency_per_rev": f, "period_rev": np.where(f > 0, 1.0 / np.where(f > 0, f, 1), np.inf),
+                       **out})
+    return df
+
+
+def _cross(a, b, step, periods, segment_rev=SEGMENT_REV):
+    """(correlation, phase of a relative to b (deg) and coherence at the bin in ``periods`` with
+    the largest cross-spectral magnitude, that bin's period (rev)) of two detrended series."""
+    a, b = np.nan_to_num(a), np.nan_to_num(b)
+    corr = float(np.corrcoef(a, b)[0, 1]) if np.std(a) > 0 and np.std(b) > 0 else None
+    nper = max(4, int(round(segment_rev / step)))
+    f, pxy = signal.csd(a, b, fs=1.0 / step, nperseg=nper)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a constant series has no coherence
+        _, coh = signal.coherence(a, b, fs=1.0 / step, nperseg=nper)
+    m = np.flatnonzero(_band_bins(f, periods))
+    if m.size == 0 or not np.any(np.abs(pxy[m]) > 0):
+        return corr, None, None, None
+    j = int(m[np.argmax(np.abs(pxy[m]))])
+    # scipy's csd is conj(A) B: its angle is the phase of b relative to a
+    coherence = float(coh[j]) if np.isfinite(coh[j]) else None
+    return corr, float(-np.degrees(np.angle(pxy[j]))), coherence, float(1.0 / f[j])
+
+
+def paper_descriptors(ds, window=None, periods=(2.0, 10.0), min_width: int = 2, level: float = 0.01,
+                      max_lost: float = 0.2) -> dict:
+    """The paper's descriptors of run C over ``window`` (rev), band-limited to ``periods`` (rev).
+
+    Returns a JSON-serialisable dict: ``halves`` (variance of each half, their zero-lag
+    correlation, the phase of left relative to right (deg, (-180, 180]) and their coherence at the
+    dominant period of the cross-spectrum, that period (rev)); ``bands`` (per band of the window:
+    band, species, at_wall, centre_m, width_m (means, m), centre_rms_m, width_rms_m (band-limited
+    rms, m), lost (fraction of samples whose edges were lost; None values when above
+    ``max_lost``)); ``neighbours`` (per pair of interior bands of one kind next but one to each
+    other: the L-bands' centres, the S-bands' widths: correlation and phase at the dominant
+    period); and the interior bands' mean rms by species: ``l_band_position_rms_m``,
+    ``l_band_width_rms_m``, ``s_band_position_rms_m``, ``s_band_width_rms_m``.
+    """
+    series = descriptor_series(ds, window, min_width, level)
+    step = _step(series["rotation"])
+    left = detrended(series["delta_seg_left"].to_numpy(float), step)
+    right = detrended(series["delta_seg_right"].to_numpy(float), step)
+    corr, phase, coh, period = _cross(left, right, step, periods)
+    halves = dict(variance_left=band_variance(series["delta_seg_left"].to_numpy(float), step, periods)[0],
+                  variance_right=band_variance(series["delta_seg_right"].to_numpy(float), step, periods)[0],
+                  correlation=corr, phase_deg=phase, coherence=coh, dominant_period_rev=period)
+    names = sorted({c.rsplit("_", 2)[0] for c in series.columns if c.startswith("band")},
+                   key=lambda n: int(n[4:].split("_")[0]))
+    bands, detr = [], {}
+    for k, name in enumerate(names):
+        species = name.split("_")[1]
+        row = dict(band=k, species=species, at_wall=bool(k == 0 or k == len(names) - 1))
+        for q in ("centre", "width"):
+            y = series[f"{name}_{q}_m"].to_numpy(float)
+            lost = float(np.mean(~np.isfinite(y)))
+            row["lost"] = lost
+            row[f"{q}_m"] = float(np.nanmean(y)) if np.isfinite(y).any() else None
+            ok = lost <= max_lost
+            row[f"{q}_rms_m"] = float(np.sqrt(band_variance(y, step, periods)[0])) if ok else None
+            detr[(k, q)] = detrended(y, step) if ok else None
+        bands.append(row)
+    neighbours = []
+    for k, row in enumerate(bands):
+        j = k + 2
+        if row["at_wall"] or j >= len(bands) or bands[j]["at_wall"]:
+            continue
+        q = "centre" if row["species"] == "L" else "width"
+        if detr[(k, q)] is None or detr[(j, q)] is None:
+            continue
+        c, ph, co, per = _cross(detr[(k, q)], detr[(j, q)], step, periods)
+        neighbours.append(dict(bands=[k, j], species=row["species"], descriptor=q, correlation=c, phase_deg=ph,
+                               coherence=co, dominant_period_rev=per))
+
+    def mean_rms(species, q):
+        v = [b[f"{q}_rms_m"] for b in bands if b["species"] == species and not b["at_wall"]
+             and b[f"{q}_rms_m"] is not None]
+        return float(np.mean(v)) if v else None
+
+    return dict(periods_rev=[float(p) for p in periods], window_rev=[float(series["rotation"].iloc[0]),
+                                                                      float(series["rotation"].iloc[-1])],
+                halves=halves, bands=bands, neighbours=neighbours,
+                l_band_position_rms_m=mean_rms("L", "centre"), l_band_width_rms_m=mean_rms("L", "width"),
+                s_band_position_rms_m=mean_rms("S", "centre"), s_band_width_rms_m=mean_rms("S", "width"))
+
+
+def cs_spectrum_2d(ds, window=None, detrend_rev: float = DETREND_REV, segment_rev: float = SEGMENT_REV):
+    """(frequency, wavenumber) spectrum of c_s(z, t) over ``window`` (rev) as an xarray Dataset.
+
+    Field: cs per slice over the window, each slice minus its centred running mean over
+    ``detrend_rev``, minus the mean over slices at each time (k = 0). Spectrum: FFT over z, then
+    Welch over time of each wavenumber (two-sided, folded onto f >= 0 so that a band moving either
+    way counts once), in (small beads per slice)^2 per cycle/rev. Variables ``power`` (frequency,
+    wavenumber); coordinates frequency (cycles/rev) and wavenumber (cycles/m); attributes dof
+    (degrees of freedom of each cell, as the module docstring's nu with one bin, times 2 for the
+    fold), n_slices, slice_width_m, step_rev, window_from_rev, window_to_rev.
+    """
+    rotation = np.asarray(ds["rotation"].values, float)
+    mask, (lo, hi) = _window_mask(rotation, window)
+    step = _step(rotation[mask])
+    cs = ds["cs"].transpose("time", "z").values.astype(float)[mask]
+    width = max(1, int(round(detrend_rev / step)))
+    trend = pd.DataFrame(cs).rolling(width, center=True, min_periods=1).mean().to_numpy()
+    y = cs - trend
+    y = y - y.mean(axis=1, keepdims=True)
+    z = np.asarray(ds["z"].values, float)
+    dz = float(np.median(np.diff(z))) if z.size > 1 else 1.0
+    yk = np.fft.rfft(y, axis=1)
+    nper = max(4, int(round(segment_rev / step)))
+    if yk.shape[0] < nper:
+        raise ValueError(f"a window of {yk.shape[0] * step:.3g} rev is shorter than one {segment_rev:g}-rev segment")
+    f, p = signal.welch(yk, fs=1.0 / step, nperseg=nper, axis=0, return_onesided=False)
+    order = np.argsort(f)
+    f, p = f[order], p[order]
+    pos = f >= 0
+    folded = p[pos].copy()
+    fp = f[pos]
+    for i, fv in enumerate(fp):
+        if fv > 0:
+            neg = np.flatnonzero(np.isclose(f, -fv))
+            if neg.size:
+                folded[i] += p[neg[0]]
+    n_seg = 1 + (yk.shape[0] - nper) // (nper - nper // 2)
+    k = np.fft.rfftfreq(z.size, d=dz)
+    out = xr.Dataset({"power": (("frequency", "wavenumber"), folded, {"units": "(beads per slice)^2 rev"})},
+                     coords={"frequency": ("frequency", fp, {"units": "1/rev"}),
+                             "wavenumber": ("wavenumber", k, {"units": "1/m"})})
+    out.attrs.update(dof=2.0 * _dof(n_seg, 1), n_slices=int(z.size), slice_width_m=dz, step_rev=step,
+                     window_from_rev=float(lo), window_to_rev=float(hi))
+    return out
