@@ -1,4 +1,4 @@
-"""The ``bandsim`` command: run, collide, bench, params, analyze, merging.
+"""The ``bandsim`` command: run, collide, bench, params, analyze, merging, coremap.
 
 Exit statuses: 0 success; 2 invalid input (a configuration or argument error, and only those);
 3 the engine stopped the simulation (NaN, grain out of the drum, overlap beyond the bound; the
@@ -123,7 +123,8 @@ def cmd_analyze(args) -> int:
         _print_json(res)
     else:
         for k, v in res.items():
-            if k not in ("params", "band_motion", "radial_core_per_l_band", "bands"):
+            if k not in ("params", "band_motion", "radial_core_per_l_band", "bands", "band_fluctuations",
+                         "neighbour_fluctuations"):
                 print(f"{k:36s} {v}")
     return 0
 
@@ -148,6 +149,23 @@ def cmd_merging(args) -> int:
             print(f"  band {d['band']} at t0 disappeared ({d['n_grains']} grains): {100 * d['to_left']:.1f} % went "
                   f"left, {100 * d['to_right']:.1f} % right, {100 * d['to_other_species']:.1f} % into "
                   f"bands of the other species")
+    return 0
+
+
+def cmd_coremap(args) -> int:
+    from .analysis import core_map, open_run
+    from .plots import plot_core_map
+
+    maps = _input_errors(lambda: core_map(open_run(args.run), args.at, span_rev=args.span))
+    plot_core_map(maps, args.output, title=f"{args.run}: small beads' share over the cross-section, by kind of band")
+    print(f"wrote {args.output}; index 1 - <r>_S/<r>_L pooled over each kind of band's slices "
+          f"(bed's S volume share {maps.attrs['bed_s_share']:.3f}):")
+    for t in maps["time"].values:
+        m = maps.sel(time=t)
+        cells = "  ".join(f"{b}-bands ({int(m['n_slices'].sel(band=b))} slices): {float(m['core_index'].sel(band=b)):+.3f}"
+                          for b in maps["band"].values)
+        print(f"  {t:g} rev (snapshots {float(m['snapshot_rev_from']):g}-{float(m['snapshot_rev_to']):g}): {cells}"
+              + ("" if bool(m["banded"]) else "  (bed called mixed)"))
     return 0
 
 
@@ -216,6 +234,16 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: the last snapshot)")
     m.add_argument("--json", action="store_true", help="print JSON")
     m.set_defaults(func=cmd_merging)
+
+    k = sub.add_parser("coremap", help="small beads' share over the cross-section in the L- and S-band slices "
+                       "(particle snapshots): the radial core")
+    k.add_argument("run", help="run netCDF file with particle snapshots (snapshot_revolutions)")
+    k.add_argument("--at", type=float, nargs="+", default=[5.0, 20.0, 40.0], metavar="REV",
+                   help="revolutions of the maps (default 5 20 40)")
+    k.add_argument("--span", type=float, default=2.5, metavar="REV",
+                   help="average the snapshots within this many revolutions of each (default 2.5)")
+    k.add_argument("-o", "--output", required=True, help="figure to write (PNG)")
+    k.set_defaults(func=cmd_coremap)
     return p
 
 

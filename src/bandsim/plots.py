@@ -14,7 +14,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection
 from matplotlib.colors import BoundaryNorm, LinearSegmentedColormap, ListedColormap, Normalize, TwoSlopeNorm
 from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
+from matplotlib.patches import Circle, Rectangle
 
 from .analysis.bands import binary_map
 from .analysis.merging import grain_labels, snapshot_bands, snapshot_index
@@ -33,6 +33,9 @@ __all__ = [
     "plot_large_by_band",
     "plot_band_tracks",
     "plot_radial_core",
+    "plot_ratio_spectrum",
+    "plot_descriptors",
+    "plot_core_map",
 ]
 
 SMALL_COLOUR = "#e8a33d"
@@ -433,4 +436,123 @@ def plot_radial_core(core, path, title: str | None = None) -> Path:
     ax.set_title(title or "radial core of small beads")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_ratio_spectrum(ratio, path, title: str | None = None, periods=(2.0, 10.0)) -> Path:
+    """The comparative test per cell (``analysis.ratio_spectrum``): log2 of the contrast runs' mean
+    c_s(z, t) spectrum over the controls', against period (rev) across and wavenumber (cycles/m)
+    up; cells at or above the 1 % threshold outlined, the band ``periods`` (rev) shaded."""
+    r = ratio["ratio"].transpose("wavenumber", "frequency")
+    f = ratio["frequency"].values
+    keep = f > 0
+    k = ratio["wavenumber"].values
+    values = np.log2(np.clip(r.values[:, keep], 1e-6, None))
+    fig = _figure(7.5, 5.0)
+    ax = fig.add_subplot()
+    lim = max(1.0, float(np.nanmax(np.abs(values)))) if np.isfinite(values).any() else 1.0
+    mesh = ax.pcolormesh(f[keep], k, values, cmap="RdBu_r", norm=TwoSlopeNorm(0.0, -lim, lim), shading="nearest",
+                         rasterized=True)
+    sig = ratio["significant"].transpose("wavenumber", "frequency").values[:, keep].astype(float)
+    if sig.any():
+        ax.contour(f[keep], k, sig, levels=[0.5], colors="k", linewidths=0.8)
+    lo, hi = sorted(periods)
+    ax.axvspan(1.0 / hi, 1.0 / lo, color="0.5", alpha=0.12, lw=0)
+    ax.set_xscale("log")
+    ticks = [t for t in (0.5, 1, 2, 3, 5, 10, 20) if f[keep].min() <= 1.0 / t <= f[keep].max()]
+    ax.set_xticks([1.0 / t for t in ticks], [f"{t:g}" for t in ticks])
+    ax.set_xlabel("period (revolutions; frequency on a log scale)")
+    ax.set_ylabel("axial wavenumber |k| (cycles per metre)")
+    cbar = fig.colorbar(mesh, ax=ax)
+    cbar.set_label("log2(contrast / control) of the c_s(z, t) power (dimensionless)")
+    a = ratio.attrs
+    ax.set_title(title or (f"contrast runs ({a.get('n_contrast')}) over controls ({a.get('n_control')}), "
+                           f"{a.get('window_from_rev', 0):g}-{a.get('window_to_rev', 0):g} rev\n"
+                           f"outlined: ratio above the 1 % threshold {a.get('threshold', float('nan')):.2f}; "
+                           f"shaded: periods {lo:g}-{hi:g} rev"), fontsize=9)
+    return _save(fig, path)
+
+
+def plot_descriptors(series, spectra, path, title: str | None = None, periods=(2.0, 10.0)) -> Path:
+    """The paper's descriptors (``analysis.descriptor_series``) against revolutions, and their
+    Welch spectra (``analysis.descriptor_spectra``) against period: the partial Delta_seg halves;
+    each band's centre (L-bands, solid) and width (S-bands, solid; the other descriptor dashed)."""
+    fig = _figure(11.0, 7.5)
+    fig.subplots_adjust(hspace=0.35, wspace=0.25)
+    r = series["rotation"].to_numpy(float)
+    band_cols = [c for c in series.columns if c.startswith("band") and c.endswith("_centre_m")]
+    ax = fig.add_subplot(2, 2, 1)
+    for h, colour in (("left", "tab:blue"), ("right", "tab:red")):
+        ax.plot(r, series[f"delta_seg_{h}"], color=colour, lw=0.8, label=rf"$\Delta^{{seg}}_{{{h}}}$ (1/l)")
+    ax.set_xlabel("time (revolutions)")
+    ax.set_ylabel(r"partial $\Delta^{seg}$ (dimensionless)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax = fig.add_subplot(2, 2, 3)
+    for n, c in enumerate(band_cols):
+        name = c[: -len("_centre_m")]
+        colour = BAND_COLOURS[n % len(BAND_COLOURS)]
+        centre = 100 * (series[c] - series[c].mean())
+        width = 100 * (series[f"{name}_width_m"] - series[f"{name}_width_m"].mean())
+        moving, breathing = ("-", "--") if name.endswith("_L") else ("--", "-")
+        ax.plot(r, centre, color=colour, lw=0.8, ls=moving, label=f"{name}: centre")
+        ax.plot(r, width, color=colour, lw=0.8, ls=breathing, label=f"{name}: width")
+    ax.set_xlabel("time (revolutions)")
+    ax.set_ylabel("band centre and width about their means (cm)")
+    ax.legend(fontsize=6, ncol=2)
+    ax.grid(alpha=0.3)
+    period = spectra["period_rev"].to_numpy(float)
+    keep = np.isfinite(period) & (period > 0)
+    lo, hi = sorted(periods)
+    for row, cols, unit, scale in ((0, ["delta_seg_left", "delta_seg_right"], "1/rev", 1.0),
+                                   (1, [c for c in spectra.columns if c.startswith("band")], "cm^2 rev", 1e4)):
+        ax = fig.add_subplot(2, 2, 2 + 2 * row)
+        for n, c in enumerate(cols):
+            colour = ("tab:blue", "tab:red")[n] if row == 0 else BAND_COLOURS[(n // 2) % len(BAND_COLOURS)]
+            ls = "-" if row == 0 or c.endswith("_centre_m") == ("_L_" in c) else "--"
+            ax.plot(period[keep], scale * spectra[c].to_numpy(float)[keep], color=colour, ls=ls, lw=0.9, label=c)
+        ax.axvspan(lo, hi, color="0.5", alpha=0.12, lw=0)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("period (revolutions)")
+        ax.set_ylabel(f"power spectral density ({unit})" if row else "power spectral density (rev)")
+        ax.grid(alpha=0.3, which="both")
+        if row == 0:
+            ax.legend(fontsize=7)
+    fig.suptitle(title or "the paper's descriptors and their spectra (shaded: the measure's periods)")
+    return _save(fig, path)
+
+
+def plot_core_map(maps, path, title: str | None = None) -> Path:
+    """Cross-section maps of the small beads' volume share (``analysis.core_map``): one row per
+    time, the L-band slices and the S-band slices side by side, white at the bed's own share."""
+    times = maps["time"].values
+    bed = float(maps.attrs["bed_s_share"])
+    cmap = LinearSegmentedColormap.from_list("s_share", [LARGE_COLOUR, "white", SMALL_COLOUR])
+    norm = TwoSlopeNorm(vcenter=bed, vmin=0.0, vmax=1.0) if 0 < bed < 1 else Normalize(0.0, 1.0)
+    fig = _figure(8.0, 3.4 * len(times) + 0.6)
+    fig.subplots_adjust(hspace=0.5, wspace=0.35)
+    x = 100 * maps["x"].values
+    r_d = 100 * float(maps.attrs["drum_radius"])
+    mesh = None
+    for i, t in enumerate(times):
+        for j, band in enumerate(maps["band"].values):
+            ax = fig.add_subplot(len(times), 2, 2 * i + j + 1)
+            m = maps.sel(time=t, band=band)
+            mesh = ax.pcolormesh(x, x, m["s_share"].values, cmap=cmap, norm=norm, shading="nearest")
+            ax.add_patch(Circle((0, 0), r_d, fill=False, edgecolor="0.3", lw=0.8))
+            ax.set_aspect("equal")
+            ax.set_xlim(-1.05 * r_d, 1.05 * r_d)
+            ax.set_ylim(-1.05 * r_d, 1.05 * r_d)
+            ax.set_xlabel("x (cm)")
+            ax.set_ylabel("height y (cm)")
+            idx = float(m["core_index"])
+            span = (f"{float(maps['snapshot_rev_from'].sel(time=t)):.3g}-"
+                    f"{float(maps['snapshot_rev_to'].sel(time=t)):.3g}")
+            mixed = "" if bool(maps["banded"].sel(time=t)) else ", bed mixed"
+            ax.set_title(f"{t:g} rev (snapshots {span}): {band}-band slices ({int(m['n_slices'])})\n"
+                         f"1 - <r>_S/<r>_L = {idx:.3f}{mixed}", fontsize=7)
+    cbar = fig.colorbar(mesh, ax=fig.axes, shrink=0.6)
+    cbar.set_label(f"small beads' volume share (dimensionless; white: the bed's {bed:.2f})")
+    fig.suptitle(title or "radial core: small beads' share over the cross-section, by kind of band")
     return _save(fig, path)

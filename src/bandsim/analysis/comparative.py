@@ -147,7 +147,7 @@ def ratio_spectrum(contrast_runs, control_runs, window=None) -> xr.Dataset:
     pb = sum(s["power"] for s in spectra[n_c:]) / (len(spectra) - n_c)
     nu_c = sum(s.attrs["dof"] for s in spectra[:n_c])
     nu_b = sum(s.attrs["dof"] for s in spectra[n_c:])
-    ratio = pc / pb.where(pb > 0)
+    ratio = (pc / pb.where(pb > 0)).assign_attrs(units="1", long_name="contrast over control power")
     threshold = float(stats.f(nu_c, nu_b).ppf(1.0 - SIGNIFICANCE))
     out = xr.Dataset({"ratio": ratio, "power_contrast": pc, "power_control": pb,
                       "significant": ratio >= threshold})

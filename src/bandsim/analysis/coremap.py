@@ -117,7 +117,8 @@ def core_map(ds, at=(5.0, 20.0, 40.0), span_rev: float = 2.5, profile_rev: float
         idx = _snapshots_near(revs, rev, span_rev)
         used[t] = revs[idx].min(), revs[idx].max()
         n_snap[t] = idx.size
-        per_kind = {k: [] for k in KINDS}
+        radii = {k: [] for k in KINDS}  # distances from each slice's own centroid, grains of that kind
+        is_small = {k: [] for k in KINDS}
         per_slice = []
         for i in idx:
             pos = np.asarray(ds["snapshot_position"].isel(snapshot=int(i)).transpose("grain", "xyz").values, float)
@@ -139,16 +140,17 @@ def core_map(ds, at=(5.0, 20.0, 40.0), span_rev: float = 2.5, profile_rev: float
                     here = sl == s
                     if here.any():
                         r[here] = np.hypot(pos[here, 0] - pos[here, 0].mean(), pos[here, 1] - pos[here, 1].mean())
-                per_kind[kind].append(r[m])
-                per_kind[kind + "_small"] = per_kind.get(kind + "_small", []) + [small[m]]
+                radii[kind].append(r[m])
+                is_small[kind].append(small[m])
             per_slice.append([_index(pos[:, 0], pos[:, 1], small, sl == s) for s in range(z.size)])
         for b, kind in enumerate(KINDS):
-            r = np.concatenate(per_kind[kind]) if per_kind[kind] else np.zeros(0)
-            sm = np.concatenate(per_kind[kind + "_small"]) if per_kind[kind] else np.zeros(0, bool)
+            r = np.concatenate(radii[kind])
+            sm = np.concatenate(is_small[kind])
             if sm.any() and (~sm).any():
                 index[t, b] = 1.0 - np.nanmean(r[sm]) / np.nanmean(r[~sm])
-        with np.errstate(invalid="ignore"):
-            slice_index[t] = np.nanmean(np.asarray(per_slice, float), axis=0) if per_slice else np.nan
+        per_slice = np.asarray(per_slice, float)
+        counted = np.isfinite(per_slice).sum(axis=0)
+        slice_index[t] = np.where(counted > 0, np.nansum(per_slice, axis=0) / np.maximum(counted, 1), np.nan)
     vs, vl = n_small * r_s**3, n_large * r_l**3
     with np.errstate(invalid="ignore", divide="ignore"):
         share = np.where(n_small + n_large >= min_grains, vs / (vs + vl), np.nan)

@@ -17,7 +17,7 @@ from .core import core_index_early, radial_core_per_band, radial_core_series
 from .motion import band_motion_summary, band_tracks, halves_phase
 from .oscillation import DEFAULT_MIN_CYCLES, detect_oscillation
 from .segregation import delta_seg_mixed, delta_seg_series, slice_edges
-from .spectra import SEGMENT_REV, halves_band_variance, paper_descriptors
+from .spectra import SEGMENT_REV, halves_band_variance, halves_band_variance_keys, paper_descriptors
 from .timeline import band_count_timeline, pattern_and_merging, window_before_merging
 
 __all__ = [
@@ -175,7 +175,7 @@ def analyze_dataset(
         fluct = halves_band_variance(ds, window_used)
         desc = paper_descriptors(ds, window_used, min_width=min_band_width, level=band_level)
     else:  # shorter than one Welch segment: no band-limited fluctuation is measured
-        fluct = {k: None for k in halves_band_variance(ds, None)}
+        fluct = dict.fromkeys(halves_band_variance_keys())
         desc = dict(halves=dict(phase_deg=None, coherence=None, dominant_period_rev=None), bands=[], neighbours=[],
                     periods_rev=None, l_band_position_rms_m=None, l_band_width_rms_m=None,
                     s_band_position_rms_m=None, s_band_width_rms_m=None)

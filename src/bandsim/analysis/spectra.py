@@ -43,6 +43,7 @@ __all__ = [
     "welch_spectrum",
     "band_variance",
     "halves_band_variance",
+    "halves_band_variance_keys",
     "descriptor_series",
     "descriptor_spectra",
     "paper_descriptors",
@@ -131,6 +132,11 @@ def _halves(ds, window):
     rot = series["rotation"].to_numpy(float)
     mask, (lo, hi) = _window_mask(rot, window)
     return series.loc[mask].reset_index(drop=True), _step(rot[mask]), (lo, hi)
+
+
+def halves_band_variance_keys(bands=PERIOD_BANDS) -> list[str]:
+    """The keys of ``halves_band_variance`` for the period ``bands``."""
+    return [f"delta_seg_halves_variance_{part}{band_key(p)}" for p in bands for part in ("", "left_", "right_", "dof_")]
 
 
 def halves_band_variance(ds, window=None, bands=PERIOD_BANDS) -> dict:
