@@ -209,3 +209,28 @@ def test_default_phase_plots_keep_length_and_contrast_labels(runs_table, tmp_pat
     assert bars == ["fraction of seeds oscillating (dimensionless)"]
     heat = [ax for ax in figs[-1].axes if ax.images][0]
     assert [t.get_text() for t in heat.get_xticklabels()] == ["40", "80", "160"]
+
+
+# ---- the comparative test, the paper's descriptors and the core maps ------------------------------
+from bandsim.analysis import core_map, descriptor_series, descriptor_spectra, ratio_spectrum  # noqa: E402
+
+
+def test_plot_ratio_spectrum(tmp_path):
+    contrast = [syn.oscillating_positions(period_rev=4.0, amplitude_m=0.004, n_rev=40.0, seed=0)]
+    control = [syn.still_bands(n_bands=5, n_rev=40.0, seed=1)]
+    ratio = ratio_spectrum(contrast, control, window=(5.0, 40.0))
+    _check_png(plots.plot_ratio_spectrum(ratio, tmp_path / "ratio.png"))
+
+
+def test_plot_descriptors(run, tmp_path):
+    series = descriptor_series(run, (10.0, 60.0))
+    _check_png(plots.plot_descriptors(series, descriptor_spectra(series), tmp_path / "desc.png"))
+
+
+def test_plot_core_map(tmp_path):
+    maps = core_map(syn.core_snapshots(snapshot_rotation=(5.0, 20.0)), [5.0, 20.0], span_rev=0.5)
+    path = plots.plot_core_map(maps, tmp_path / "coremap.png")
+    _check_png(path)
+    image = mpimg.imread(path)[..., :3]
+    orange = np.array([0xE8, 0xA3, 0x3D]) / 255  # an S-band slice's map is all small beads
+    assert (np.abs(image - orange).sum(axis=-1) < 0.05).sum() > 500

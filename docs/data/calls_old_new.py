@@ -1,13 +1,23 @@
-"""The calls of the analysis before issue 10 beside today's, on the same run files (README tables).
+"""Old and new calls on the same run files: an earlier analysis beside today's, and the 1 % oscillation test beside the comparative one.
 
     python docs/data/calls_old_new.py --old-src OLD/src RUN.nc ... [--out calls.csv]
+    python docs/data/calls_old_new.py --oscillation [--data docs/data] [--docs docs/analysis.md]
 
-OLD/src is the `src` folder of a checkout of the analysis before issue 10, for example
+First form: OLD/src is the `src` folder of a checkout of an earlier analysis, for example
     git worktree add /tmp/old-analysis 927e568     (then --old-src /tmp/old-analysis/src)
 The old calls run in a subprocess with that folder first on PYTHONPATH, so that the two versions
 of `bandsim.analysis` never meet in one interpreter. Each row: the run, the old and the new
 oscillation call (with period and strength/threshold) and the old and new band counts (the new
 ones in both conventions, with the band state).
+
+Second form (--oscillation): the reproduction (runs C and B, docs/data/reproduce) and the 2 x 2
+study (docs/data/study_2x2: contrast 0.5 against 1 at each drum length, seeds 1 and 2). Per run:
+the 1 % test's call (strength / threshold) and the band-limited variance of the partial Delta_seg
+halves; per contrast-control pair: the comparative test at periods of 2-5 and 2-10 rev; each over
+the runs' common window before merging and over the fixed windows 10-47 rev (reproduction) and
+6-28 rev (study). Writes docs/data/analysis/oscillation_runs.csv and oscillation_calls.csv, the
+figures docs/figures/oscillation_ratio_*.png (each pair) and oscillation_descriptors_{C,B}.png, and with --docs
+the tables of that file between their markers (benchmarks/analysis_rates.py's ``render_docs``).
 """
 
 from __future__ import annotations
@@ -99,15 +109,154 @@ def table(paths: list[str], old_src: str, window=None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+# The oscillation calls: (group, contrast runs, control runs, fixed window in rev), paths under docs/data.
+OSCILLATION_GROUPS = (
+    ("reproduction C vs B", ["reproduce/C.nc"], ["reproduce/B.nc"], (10.0, 47.0)),
+    ("study 40 cm, contrast 0.5 vs 1", ["study_2x2/L40cm_c0.50_s1.nc", "study_2x2/L40cm_c0.50_s2.nc"],
+     ["study_2x2/L40cm_c1.00_s1.nc", "study_2x2/L40cm_c1.00_s2.nc"], (6.0, 28.0)),
+    ("study 20 cm, contrast 0.5 vs 1", ["study_2x2/L20cm_c0.50_s1.nc", "study_2x2/L20cm_c0.50_s2.nc"],
+     ["study_2x2/L20cm_c1.00_s1.nc", "study_2x2/L20cm_c1.00_s2.nc"], (6.0, 28.0)),
+)
+
+
+def _write_csv(df: pd.DataFrame, path: pathlib.Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    df.to_csv(tmp, index=False, float_format="%.4g")
+    os.replace(tmp, path)
+
+
+def oscillation_tables(data: pathlib.Path, figures: pathlib.Path | None = None):
+    """(per-run rows, per-pair rows) of the oscillation calls (module docstring), figures under ``figures``."""
+    import xarray as xr
+
+    from bandsim.analysis import (comparative_oscillation, descriptor_series, descriptor_spectra,
+                                  detect_oscillation, halves_band_variance, paper_descriptors, ratio_spectrum)
+    from bandsim.analysis.comparative import common_window
+    from bandsim.plots import plot_descriptors, plot_ratio_spectrum
+
+    runs, calls = [], []
+    for group, contrast, control, fixed in OSCILLATION_GROUPS:
+        ds = {name: xr.open_dataset(data / name).load() for name in contrast + control}
+        windows = {"before merging": common_window(list(ds.values())), "fixed": fixed}
+        for which, window in windows.items():
+            for name, d in ds.items():
+                osc = detect_oscillation(d["cs"].transpose("time", "z").values, d["rotation"].values, d["z"].values,
+                                         window=window)
+                fl = halves_band_variance(d, window)
+                desc = paper_descriptors(d, window)
+                runs.append({"group": group, "window": which, "from_rev": window[0], "to_rev": window[1],
+                             "run": pathlib.Path(name).stem, "role": "contrast" if name in contrast else "control",
+                             "test_1pc_strength": osc.strength, "test_1pc_threshold": osc.threshold,
+                             "test_1pc_oscillating": osc.oscillating,
+                             "variance_2_5rev_1e-4": 1e4 * fl["delta_seg_halves_variance_2_5rev"],
+                             "variance_2_10rev_1e-4": 1e4 * fl["delta_seg_halves_variance_2_10rev"],
+                             "halves_correlation": desc["halves"]["correlation"],
+                             "halves_phase_deg": desc["halves"]["phase_deg"],
+                             "halves_coherence": desc["halves"]["coherence"],
+                             "l_band_position_rms_mm": _mm(desc["l_band_position_rms_m"]),
+                             "l_band_width_rms_mm": _mm(desc["l_band_width_rms_m"]),
+                             "s_band_position_rms_mm": _mm(desc["s_band_position_rms_m"]),
+                             "s_band_width_rms_mm": _mm(desc["s_band_width_rms_m"])})
+            for periods in ((2.0, 5.0), (2.0, 10.0)):
+                res = comparative_oscillation([ds[n] for n in contrast], [ds[n] for n in control], window, periods)
+                calls.append({"group": group, "window": which, "from_rev": window[0], "to_rev": window[1],
+                              "periods_rev": f"{periods[0]:g}-{periods[1]:g}",
+                              **{k: res[k] for k in ("ratio", "ci_low", "ci_high", "p_value", "threshold",
+                                                     "significant", "n_contrast", "n_control", "method")},
+                              "test_1pc_any_contrast_run": any(r["test_1pc_oscillating"] for r in runs
+                                                               if r["group"] == group and r["window"] == which
+                                                               and r["role"] == "contrast")})
+        if figures is not None:
+            slug = group.split(",")[0].replace(" ", "_").replace("_vs_", "_")
+            window = windows["before merging"]
+            ratio = ratio_spectrum([ds[n] for n in contrast], [ds[n] for n in control], window)
+            plot_ratio_spectrum(ratio, figures / f"oscillation_ratio_{slug}.png",
+                                title=f"{group}: c_s(z, t) power, contrast runs over controls, "
+                                      f"{window[0]:g}-{window[1]:g} rev\n(outlined: above the 1 % threshold "
+                                      f"{ratio.attrs['threshold']:.2f}; shaded: periods 2-10 rev)")
+            for name in (contrast[0], control[0]) if group.startswith("reproduction") else ():
+                series = descriptor_series(ds[name], window)
+                stem = pathlib.Path(name).stem
+                plot_descriptors(series, descriptor_spectra(series), figures / f"oscillation_descriptors_{stem}.png",
+                                 title=f"{stem}: the paper's descriptors, {window[0]:g}-{window[1]:g} rev, and their "
+                                       "spectra (shaded: periods 2-10 rev)")
+    return pd.DataFrame(runs), pd.DataFrame(calls)
+
+
+def _mm(v):
+    return None if v is None else 1e3 * v
+
+
+def _yes(v) -> str:
+    return "yes" if bool(v) else "no"
+
+
+def runs_markdown(df: pd.DataFrame) -> str:
+    out = pd.DataFrame({
+        "runs": df["group"], "window (rev)": [f"{a:.3g}-{b:.3g}" for a, b in zip(df.from_rev, df.to_rev)],
+        "run": df["run"], "role": df["role"],
+        "1 % test: strength / threshold (call)": [f"{s:.1f} / {t:.1f} ({_yes(o)})" for s, t, o in
+                                                   zip(df.test_1pc_strength, df.test_1pc_threshold,
+                                                       df.test_1pc_oscillating)],
+        "halves' variance 2-5 rev (x 1e-4)": [f"{v:.3f}" for v in df["variance_2_5rev_1e-4"]],
+        "2-10 rev (x 1e-4)": [f"{v:.3f}" for v in df["variance_2_10rev_1e-4"]],
+        "halves' correlation": [f"{v:+.2f}" for v in df["halves_correlation"]],
+        "L-band rms: position / width (mm)": [f"{a:.2f} / {b:.2f}" if pd.notna(a) and pd.notna(b) else "-"
+                                              for a, b in zip(df.l_band_position_rms_mm, df.l_band_width_rms_mm)],
+        "S-band rms: position / width (mm)": [f"{a:.2f} / {b:.2f}" if pd.notna(a) and pd.notna(b) else "-"
+                                              for a, b in zip(df.s_band_position_rms_mm, df.s_band_width_rms_mm)],
+    })
+    return out.to_markdown(index=False)
+
+
+def calls_markdown(df: pd.DataFrame) -> str:
+    out = pd.DataFrame({
+        "runs": df["group"], "window (rev)": [f"{a:.3g}-{b:.3g}" for a, b in zip(df.from_rev, df.to_rev)],
+        "periods (rev)": df["periods_rev"],
+        "1 % test: any contrast run called": [_yes(v) for v in df["test_1pc_any_contrast_run"]],
+        "comparative: ratio (95 % interval)": [f"{r:.2g} ({a:.2g}-{b:.2g})" for r, a, b in
+                                               zip(df.ratio, df.ci_low, df.ci_high)],
+        "threshold at 1 %": [f"{t:.2g}" for t in df.threshold],
+        "p": [f"{p:.2g}" for p in df.p_value],
+        "call": ["oscillating" if s else "not significant" for s in df.significant],
+        "error from": [f"{m} ({a} vs {b} runs)" for m, a, b in zip(df.method, df.n_contrast, df.n_control)],
+    })
+    return out.to_markdown(index=False)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("runs", nargs="+", help="run files (netCDF, docs/schema.md)")
-    p.add_argument("--old-src", required=True, help="src/ of a checkout of the analysis before issue 10")
+    p.add_argument("runs", nargs="*", help="run files (netCDF, docs/schema.md)")
+    p.add_argument("--old-src", help="src/ of a checkout of the earlier analysis")
+    p.add_argument("--oscillation", action="store_true", help="the oscillation calls (second form)")
+    p.add_argument("--data", default="docs/data", help="docs/data folder (second form)")
+    p.add_argument("--figures", default="docs/figures", help="where the figures go (second form)")
+    p.add_argument("--docs", help="markdown file whose oscillation_runs / oscillation_calls tables are rewritten")
     p.add_argument("--from", dest="t0", type=float, help="window start (rev); the old analysis gets the "
                    "samples inside the window and skips its first 20 %%, as it always did")
     p.add_argument("--to", dest="t1", type=float, help="window end (rev)")
-    p.add_argument("--out", help="CSV to write (else printed as markdown)")
+    p.add_argument("--out", help="CSV to write (else printed as markdown; first form)")
     a = p.parse_args(argv)
+    if a.oscillation:
+        data = pathlib.Path(a.data)
+        out = data / "analysis"
+        out.mkdir(parents=True, exist_ok=True)
+        figures = pathlib.Path(a.figures)
+        figures.mkdir(parents=True, exist_ok=True)
+        runs, calls = oscillation_tables(data, figures)
+        _write_csv(runs, out / "oscillation_runs.csv")
+        _write_csv(calls, out / "oscillation_calls.csv")
+        print(calls_markdown(calls))
+        if a.docs:
+            sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
+            from analysis_rates import render_docs
+
+            done = render_docs(pathlib.Path(a.docs), {"oscillation_runs": runs_markdown(runs),
+                                                      "oscillation_calls": calls_markdown(calls)})
+            print(f"{a.docs}: rewrote {', '.join(done) or 'no table'}", file=sys.stderr)
+        return 0
+    if not a.runs or not a.old_src:
+        p.error("the first form needs run files and --old-src; the second, --oscillation")
     window = (a.t0, a.t1) if a.t0 is not None or a.t1 is not None else None
     df = table(a.runs, a.old_src, window)
     if a.out:

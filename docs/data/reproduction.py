@@ -5,7 +5,8 @@ files, through bandsim.analysis only.
 
 Reads B/cs.nc and C/cs.nc under --runs (the study's files, with particle snapshots: the merging
 analysis and the grain figures need them; docs/data/reproduce/ holds copies without snapshots,
-enough for everything else). Writes docs/data/reproduce/claims.json (every number the README
+enough for everything else). The oscillation tests run over each run's own window before its
+first merging (``pre_merging_window``). Writes docs/data/reproduce/claims.json (every number the README
 quotes) and the figures docs/figures/repro_*.png.
 """
 
@@ -19,33 +20,10 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from bandsim.analysis import (analyze_dataset, band_tracks, count_bands, delta_seg_series, merging_shares,
-                              mixed_expectation, radial_core_series)
+from bandsim.analysis import (analyze_dataset, band_count_timeline, band_tracks, delta_seg_series, merging_shares,
+                              pre_merging_window, radial_core_series)
 from bandsim.analysis.merging import has_snapshots
 from bandsim.plots import plot_band_tracks, plot_drum_side, plot_large_by_band, plot_spacetime
-
-BAND_WINDOW_REV = 2.0  # band counts over time: the mean profile over this many revolutions
-
-
-def band_counts_over_time(ds, window_rev: float = BAND_WINDOW_REV) -> pd.DataFrame:
-    """Band counts (every band and the paper's convention) of the mean profile over consecutive
-    windows of ``window_rev`` revolutions, with the same significance test as the final state."""
-    rot = np.asarray(ds["rotation"].values, float)
-    cs = ds["cs"].transpose("time", "z").values.astype(float)
-    z = np.asarray(ds["z"].values, float)
-    length = float(ds.attrs["drum_length"])
-    r_s = float(ds.attrs["r_small"])
-    rows = []
-    for lo in np.arange(0.0, rot.max() - window_rev + 1e-9, window_rev):
-        mask = (rot >= lo) & (rot < lo + window_rev)
-        profile = cs[mask].mean(axis=0)
-        expected, _ = mixed_expectation(z, length, profile.sum(), r_s)
-        res = count_bands(profile, expected=expected)
-        rows.append(dict(rotation=lo + 0.5 * window_rev, state=res["state"], n_s=res["n_s_bands"],
-                         n_l=res["n_l_bands"], n_s_paper=res["n_s_bands_paper"],
-                         n_l_paper=res["n_l_bands_paper"]))
-    return pd.DataFrame(rows)
-
 
 def first_pattern(counts: pd.DataFrame, n_l: int, n_s: int, after: float = 0.0):
     """First revolution (window centre) from which the paper-convention count is n_l L + n_s S."""
@@ -82,14 +60,15 @@ def main(argv=None) -> int:
     p.add_argument("--runs", default="results/runs", help="folder with B/cs.nc and C/cs.nc")
     p.add_argument("--out", default="docs", help="docs folder (figures/ and data/reproduce/ below it)")
     p.add_argument("--window-c", type=float, nargs=2, default=None, metavar=("FROM", "TO"),
-                   help="oscillation window of run C (rev); default: from 10 rev to the merging")
+                   help="oscillation window of run C (rev); default: the run's own window before its first merging "
+                        "(bandsim.analysis.pre_merging_window)")
     args = p.parse_args(argv)
     out = Path(args.out)
     (out / "figures").mkdir(parents=True, exist_ok=True)
     (out / "data" / "reproduce").mkdir(parents=True, exist_ok=True)
     ds = {r: xr.open_dataset(Path(args.runs) / r / "cs.nc").load() for r in ("B", "C")}
     claims = {}
-    counts = {r: band_counts_over_time(d) for r, d in ds.items()}
+    counts = {r: band_count_timeline(d) for r, d in ds.items()}
     series = {r: delta_seg_series(d) for r, d in ds.items()}
     core = {r: radial_core_series(d) for r, d in ds.items()}
     for r, d in ds.items():
@@ -104,10 +83,7 @@ def main(argv=None) -> int:
                              for row in c.itertuples()],
         )
     for r, d in ds.items():
-        merged = claims[r]["first_2L1S_after_rev"]
-        start = min(10.0, 0.2 * float(d.rotation.max()))
-        end = merged if merged and merged > start + 5 else float(d.rotation.max())
-        window = tuple(args.window_c) if (r == "C" and args.window_c) else (start, end)
+        window = tuple(args.window_c) if (r == "C" and args.window_c) else pre_merging_window(d)
         m = analyze_dataset(d, window=window)
         claims[r].update({k: m[k] for k in (
             "delta_seg", "delta_seg_mixed", "band_state", "n_s_bands", "n_l_bands", "n_s_bands_paper",
