@@ -225,14 +225,31 @@ def detection_table(df: pd.DataFrame, size: str, kind: str) -> str:
     return pd.DataFrame(rows).to_markdown(index=False)
 
 
-def measure_table(df: pd.DataFrame, size: str, kind: str = "position") -> str:
-    d = df[(df["size"] == size) & (df["kind"] == kind) & (df["period_rev"].isin([3.0, 5.0]))]
+def measure_table(fp: pd.DataFrame, det: pd.DataFrame) -> str:
+    """The halves' band-limited variance (x 1e-4, median over the trials) per size: still bands,
+    the two null fields with the largest values, and the largest over every moving-band cell."""
+    rows = []
+    for size in SIZES:
+        f = fp[fp["size"] == size].set_index("scenario")
+        d = det[det["size"] == size]
+        row = {"size": size}
+        for scenario in ("still", "stepped", "growth+merging"):
+            row[scenario] = " / ".join(f"{1e4 * f.loc[scenario, f'median_variance_{b}rev']:.3f}" for b in ("2_5", "2_10"))
+        row["one band moving (largest cell)"] = " / ".join(f"{1e4 * d[f'median_variance_{b}rev'].max():.3f}"
+                                                           for b in ("2_5", "2_10"))
+        rows.append(row)
+    return pd.DataFrame(rows).to_markdown(index=False)
+
+
+def breathing_table(det: pd.DataFrame, size: str) -> str:
+    """The halves' variance at 2-5 rev (x 1e-4, median) with one S-band breathing, per motion,
+    amplitude and period."""
+    d = det[(det["size"] == size) & (det["kind"] == "width")]
     rows = []
     for (motion, amp), g in d.groupby(["motion", "amplitude_mm"], sort=False):
         row = {"motion": motion, "A (mm)": f"{amp:g}"}
         for r in g.itertuples():
-            row[f"T = {r.period_rev:g} rev: 2-5 / 2-10 rev"] = (f"{1e4 * r.median_variance_2_5rev:.3f} / "
-                                                                 f"{1e4 * r.median_variance_2_10rev:.3f}")
+            row[f"T = {r.period_rev:g} rev"] = f"{1e4 * r.median_variance_2_5rev:.3f}"
         rows.append(row)
     order = {m: i for i, m in enumerate(MOTIONS)}
     rows.sort(key=lambda r: (order[r["motion"]], float(r["A (mm)"])))
@@ -260,7 +277,8 @@ def oscillation_tables(out: Path) -> dict:
         slug = size.replace(" ", "_")
         for kind in KINDS:
             tables[f"detection_{slug}_{kind}"] = detection_table(det, size, kind)
-        tables[f"measure_{slug}"] = measure_table(det, size)
+        tables[f"breathing_{slug}"] = breathing_table(det, size)
+    tables["measure_on_generated_fields"] = measure_table(fp, det)
     return tables
 
 

@@ -15,7 +15,9 @@ study (docs/data/study_2x2: contrast 0.5 against 1 at each drum length, seeds 1 
 the 1 % test's call (strength / threshold) and the band-limited variance of the partial Delta_seg
 halves; per contrast-control pair: the comparative test at periods of 2-5 and 2-10 rev; each over
 the runs' common window before merging and over the fixed windows 10-47 rev (reproduction) and
-6-28 rev (study). Writes docs/data/analysis/oscillation_runs.csv and oscillation_calls.csv, the
+6-28 rev (study). Also each run's radial index in the L-band slices at 5-10 rev against the
+mixed bed's (``core_index_early``). Writes docs/data/analysis/oscillation_runs.csv,
+oscillation_calls.csv and radial_core_early.csv, the
 figures docs/figures/oscillation_ratio_*.png (each pair) and oscillation_descriptors_{C,B}.png, and with --docs
 the tables of that file between their markers (benchmarks/analysis_rates.py's ``render_docs``).
 """
@@ -134,9 +136,13 @@ def oscillation_tables(data: pathlib.Path, figures: pathlib.Path | None = None):
     from bandsim.analysis.comparative import common_window
     from bandsim.plots import plot_descriptors, plot_ratio_spectrum
 
-    runs, calls = [], []
+    from bandsim.analysis import core_index_early
+
+    runs, calls, cores = [], [], []
     for group, contrast, control, fixed in OSCILLATION_GROUPS:
         ds = {name: xr.open_dataset(data / name).load() for name in contrast + control}
+        for name, d in ds.items():
+            cores.append({"run": pathlib.Path(name).stem, "group": group, **core_index_early(d)})
         windows = {"before merging": common_window(list(ds.values())), "fixed": fixed}
         for which, window in windows.items():
             for name, d in ds.items():
@@ -180,7 +186,17 @@ def oscillation_tables(data: pathlib.Path, figures: pathlib.Path | None = None):
                 plot_descriptors(series, descriptor_spectra(series), figures / f"oscillation_descriptors_{stem}.png",
                                  title=f"{stem}: the paper's descriptors, {window[0]:g}-{window[1]:g} rev, and their "
                                        "spectra (shaded: periods 2-10 rev)")
-    return pd.DataFrame(runs), pd.DataFrame(calls)
+    cores = pd.DataFrame(cores)
+    cores["radial_core_early_rev"] = [f"{a:g}-{b:g}" for a, b in cores.pop("radial_core_early_rev")]
+    return pd.DataFrame(runs), pd.DataFrame(calls), cores
+
+
+def cores_markdown(df: pd.DataFrame) -> str:
+    out = pd.DataFrame({"run": df["run"], "runs": df["group"],
+                        "index in the L-band slices, 5-10 rev": [f"{v:+.3f}" for v in df.radial_core_l_bands_early],
+                        "index of the mixed bed (every slice, first sample)": [f"{v:+.3f}" for v in
+                                                                               df.radial_core_mixed_bed]})
+    return out.to_markdown(index=False)
 
 
 def _mm(v):
@@ -224,6 +240,13 @@ def calls_markdown(df: pd.DataFrame) -> str:
     return out.to_markdown(index=False)
 
 
+def doc_tables(folder: pathlib.Path) -> dict:
+    """The markdown tables of docs/analysis.md from the CSV files under ``folder`` (docs/data/analysis)."""
+    return {"oscillation_runs": runs_markdown(pd.read_csv(folder / "oscillation_runs.csv")),
+            "oscillation_calls": calls_markdown(pd.read_csv(folder / "oscillation_calls.csv")),
+            "radial_core_early": cores_markdown(pd.read_csv(folder / "radial_core_early.csv"))}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="*", help="run files (netCDF, docs/schema.md)")
@@ -243,16 +266,16 @@ def main(argv=None) -> int:
         out.mkdir(parents=True, exist_ok=True)
         figures = pathlib.Path(a.figures)
         figures.mkdir(parents=True, exist_ok=True)
-        runs, calls = oscillation_tables(data, figures)
+        runs, calls, cores = oscillation_tables(data, figures)
         _write_csv(runs, out / "oscillation_runs.csv")
         _write_csv(calls, out / "oscillation_calls.csv")
+        _write_csv(cores, out / "radial_core_early.csv")
         print(calls_markdown(calls))
         if a.docs:
             sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
             from analysis_rates import render_docs
 
-            done = render_docs(pathlib.Path(a.docs), {"oscillation_runs": runs_markdown(runs),
-                                                      "oscillation_calls": calls_markdown(calls)})
+            done = render_docs(pathlib.Path(a.docs), doc_tables(out))
             print(f"{a.docs}: rewrote {', '.join(done) or 'no table'}", file=sys.stderr)
         return 0
     if not a.runs or not a.old_src:
