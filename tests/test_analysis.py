@@ -716,7 +716,7 @@ def test_cli_analyze_window(tmp_path, capsys):
     assert result["oscillating"] and result["oscillation_period_rotations"] == pytest.approx(4.0, rel=0.05)
 
 
-# ==== issue 11: band motion, the phase of the halves, merging ====================================
+# ==== band motion, the phase of the halves, merging ==============================================
 
 
 def _band_row(summary, species, at_wall=False):
@@ -769,7 +769,7 @@ def merging_run():
 
 
 def test_merging_shares_constructed_case(merging_run):
-    """The constructed merging of tests/synthetic.py (merging_snapshots), answers known by
+    """The constructed merging of bandsim.synthetic (merging_snapshots), answers known by
     construction: L2 sends 99 of its 100 grains right and 1 left; S3 disappears, 30 % left and
     70 % right."""
     res = merging_shares(merging_run, 40.0)

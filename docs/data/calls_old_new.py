@@ -178,13 +178,13 @@ def oscillation_tables(data: pathlib.Path, figures: pathlib.Path | None = None):
             ratio = ratio_spectrum([ds[n] for n in contrast], [ds[n] for n in control], window)
             plot_ratio_spectrum(ratio, figures / f"oscillation_ratio_{slug}.png",
                                 title=f"{group}: c_s(z, t) power, contrast runs over controls, "
-                                      f"{window[0]:g}-{window[1]:g} rev\n(outlined: above the 1 % threshold "
+                                      f"{window[0]:.3g}-{window[1]:.3g} rev\n(outlined: above the 1 % threshold "
                                       f"{ratio.attrs['threshold']:.2f}; shaded: periods 2-10 rev)")
             for name in (contrast[0], control[0]) if group.startswith("reproduction") else ():
                 series = descriptor_series(ds[name], window)
                 stem = pathlib.Path(name).stem
                 plot_descriptors(series, descriptor_spectra(series), figures / f"oscillation_descriptors_{stem}.png",
-                                 title=f"{stem}: the paper's descriptors, {window[0]:g}-{window[1]:g} rev, and their "
+                                 title=f"{stem}: the paper's descriptors, {window[0]:.3g}-{window[1]:.3g} rev, and their "
                                        "spectra (shaded: periods 2-10 rev)")
     cores = pd.DataFrame(cores)
     cores["radial_core_early_rev"] = [f"{a:g}-{b:g}" for a, b in cores.pop("radial_core_early_rev")]

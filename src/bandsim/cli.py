@@ -220,10 +220,11 @@ def build_parser() -> argparse.ArgumentParser:
     a = sub.add_parser("analyze", help="segregation, bands and oscillations of a run file (docs/analysis.md)")
     a.add_argument("run", help="run netCDF file")
     a.add_argument("--from", dest="from_rev", type=float, default=None, metavar="REV",
-                   help="start of the window of the oscillation tests (revolutions; default: after the first "
-                        "20 %% of the record)")
+                   help="start of the window of the time-resolved tests (revolutions; default, with --to "
+                        "unset too: the run's window before its first merging, from where its band pattern forms)")
     a.add_argument("--to", dest="to_rev", type=float, default=None, metavar="REV",
-                   help="end of that window (revolutions; default: the end of the record)")
+                   help="end of that window (revolutions; default: the end of the record, or with --from unset "
+                        "too the last band-count window before the first merging)")
     a.add_argument("--json", action="store_true", help="print JSON")
     a.set_defaults(func=cmd_analyze)
 

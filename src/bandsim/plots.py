@@ -467,7 +467,7 @@ def plot_ratio_spectrum(ratio, path, title: str | None = None, periods=(2.0, 10.
     cbar.set_label("log2(contrast / control) of the c_s(z, t) power (dimensionless)")
     a = ratio.attrs
     ax.set_title(title or (f"contrast runs ({a.get('n_contrast')}) over controls ({a.get('n_control')}), "
-                           f"{a.get('window_from_rev', 0):g}-{a.get('window_to_rev', 0):g} rev\n"
+                           f"{a.get('window_from_rev', 0):.3g}-{a.get('window_to_rev', 0):.3g} rev\n"
                            f"outlined: ratio above the 1 % threshold {a.get('threshold', float('nan')):.2f}; "
                            f"shaded: periods {lo:g}-{hi:g} rev"), fontsize=9)
     return _save(fig, path)

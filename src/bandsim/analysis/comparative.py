@@ -68,7 +68,10 @@ def band_power(run, periods=(2.0, 10.0), window=None) -> tuple[float, float]:
             held = sorted({m.group(1) for k in run if (m := _BAND_KEY.fullmatch(k))})
             raise ValueError(f"metrics lack {name!r} (periods = {tuple(periods)!r}); they hold the period bands "
                              f"{held or 'none'}")
-        return float(run[name]), float(run.get(f"delta_seg_halves_variance_dof_{key}") or np.inf)
+        dof = run.get(f"delta_seg_halves_variance_dof_{key}")
+        if dof is None:
+            raise ValueError(f"metrics lack 'delta_seg_halves_variance_dof_{key}' beside {name!r}")
+        return float(run[name]), float(dof)
     res = halves_band_variance(run, window, bands=(tuple(periods),))
     return res[f"delta_seg_halves_variance_{key}"], res[f"delta_seg_halves_variance_dof_{key}"]
 
