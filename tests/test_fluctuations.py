@@ -233,3 +233,16 @@ def test_cli_coremap(tmp_path, capsys):
     nosnap = tmp_path / "still.nc"
     syn.to_v2(syn.still_bands(n_rev=10.0)).to_netcdf(nosnap)
     assert cli.main(["coremap", str(nosnap), "-o", str(tmp_path / "x.png")]) == 2
+
+
+def test_cli_analyze_reports_the_measure(tmp_path, capsys):
+    import json
+
+    path = tmp_path / "run.nc"
+    syn.oscillating_widths(period_rev=4.0, amplitude_m=0.004, n_rev=40.0, seed=1).to_netcdf(path)
+    assert cli.main(["analyze", str(path), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["window_source"] == "pre_merging" and res["delta_seg_halves_variance_2_5rev"] > 0
+    assert res["delta_seg_halves_variance_dof_2_10rev"] > res["delta_seg_halves_variance_dof_2_5rev"] > 0
+    assert cli.main(["analyze", str(path)]) == 0
+    assert "delta_seg_halves_variance_2_10rev" in capsys.readouterr().out
