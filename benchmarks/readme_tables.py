@@ -1,6 +1,12 @@
-"""The README's speed tables, as markdown, from the files benchmarks/readme_figures.sh writes.
+"""The speed tables of docs/speed.md, as markdown, from the files benchmarks/readme_figures.sh writes.
 
-    python benchmarks/readme_tables.py OUT_DIR
+    python benchmarks/readme_tables.py OUT_DIR      # prints them
+
+OUT_DIR holds peer_benchmark.json, throughput.json ({"throughput": rows, "profiles": profiles}) and,
+when the earlier engine was timed too, throughput_before.json in the same form. A folder of the
+older layout, with the earlier engine's profiles alone as profile_before_<grains>.json, gives the
+profile's "before" columns from those and no before/after table. docs/data/tables.py writes these
+tables into docs/speed.md (``doc_tables``) from docs/data/speed/.
 """
 
 from __future__ import annotations
@@ -72,11 +78,16 @@ def profile_table(after: list[dict], before: list[dict], threads: int = 1) -> st
         lines.append(f"| {part} | " + " | ".join(
             next((f"{r['ns_per_grain_step']:.1f}" for r in p.get("probes", []) if r["part"] == part), "") for _, p in cols) + " |")
     lines.append("| rebuild every (steps) | " + " | ".join(f"{p['rebuild_interval_steps']:.1f}" for _, p in cols) + " |")
-    lines.append("| list slots per grain | " + " | ".join(f"{p['neighbour_slots_per_grain']:.2f}" for _, p in cols) + " |")
+    if any("neighbour_slots_per_grain" in p for _, p in cols):
+        lines.append("| list slots per grain | " + " | ".join(f"{p['neighbour_slots_per_grain']:.2f}"
+                                                           if "neighbour_slots_per_grain" in p else ""
+                                                           for _, p in cols) + " |")
     for key, label, fmt in (("touching_per_grain", "touching pairs per grain", "{:.2f}"),
                             ("touch_fraction", "touch fraction of the slots", "{:.2f}"),
                             ("flip_rate", "flip rate (touching changes between neighbouring slots)", "{:.2f}")):
-        lines.append(f"| {label} | " + " | ".join(fmt.format(p["list"][key]) if "list" in p else "" for _, p in cols) + " |")
+        if any("list" in p for _, p in cols):  # the list statistics of a newer profile only
+            lines.append(f"| {label} | " + " | ".join(fmt.format(p["list"][key]) if "list" in p else ""
+                                                      for _, p in cols) + " |")
     return "\n".join(lines)
 
 
@@ -98,26 +109,46 @@ def _split(tp):
     return (tp["throughput"], tp["profiles"]) if isinstance(tp, dict) else (tp, [])
 
 
+def load(folder: Path) -> dict:
+    """peer, rows, profiles, old_rows, old_profiles from ``folder`` (either layout, module docstring);
+    what is missing is None or empty."""
+    tp = _load(folder / "throughput.json")
+    old = _load(folder / "throughput_before.json")
+    rows, profiles = _split(tp) if tp else ([], [])
+    old_rows, old_profiles = _split(old) if old else ([], [])
+    if not old_profiles:
+        old_profiles = [json.loads(f.read_text()) for f in sorted(folder.glob("profile_before_*.json"))]
+    return dict(peer=_load(folder / "peer_benchmark.json"), rows=rows, profiles=profiles,
+                old_rows=old_rows, old_profiles=old_profiles)
+
+
+def _missing(what: str) -> str:
+    return f"*(not measured: {what} is not in docs/data/speed)*"
+
+
+def doc_tables(folder: Path) -> dict:
+    """The tables of docs/speed.md by marker name: peer, throughput, before_after, profile_1_thread,
+    profile_2_threads; a table whose file is missing is a one-line note saying so."""
+    d = load(folder)
+    tables = {"peer": peer_table(d["peer"]) if d["peer"] else _missing("peer_benchmark.json"),
+              "throughput": throughput_table(d["rows"]) if d["rows"] else _missing("throughput.json"),
+              "before_after": (speedup_table(d["rows"], d["old_rows"]) if d["rows"] and d["old_rows"]
+                               else _missing("throughput_before.json"))}
+    for threads in (1, 2):
+        name = f"profile_{threads}_thread{'s' if threads > 1 else ''}"
+        tables[name] = (profile_table(d["profiles"], d["old_profiles"], threads)
+                        if any(p["threads"] == threads for p in d["profiles"])
+                        else _missing(f"a {threads}-thread profile in throughput.json"))
+    return tables
+
+
 def main(argv=None) -> int:
-    out = Path((argv or sys.argv[1:])[0])
-    peer = _load(out / "peer_benchmark.json")
-    if peer:
-        print("Peer benchmark (13,000 grains, run B's drum, rotating; median of the repeats, range in brackets):\n")
-        print(peer_table(peer) + "\n")
-    tp = _load(out / "throughput.json")
-    old = _load(out / "throughput_before.json")
-    if tp:
-        rows, profiles = _split(tp)
-        old_rows, old_profiles = _split(old) if old else ([], [])
-        print("Throughput against size (dt = t_c/30):\n")
-        print(throughput_table(rows) + "\n")
-        if old_rows:
-            print("Before and after:\n")
-            print(speedup_table(rows, old_rows) + "\n")
-        for threads in (1, 2):
-            if any(p["threads"] == threads for p in profiles):
-                print(f"Profile, {threads} thread(s):\n")
-                print(profile_table(profiles, old_profiles, threads) + "\n")
+    args = argv if argv is not None else sys.argv[1:]
+    if len(args) != 1:
+        print(__doc__, file=sys.stderr)
+        return 2
+    for name, table in doc_tables(Path(args[0])).items():
+        print(f"{name}:\n\n{table}\n")
     return 0
 
 

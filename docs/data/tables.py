@@ -1,0 +1,329 @@
+"""Every table of measured figures in the docs, and every headline value their prose quotes, made from the files under docs/data/ (and the pair table from bandsim.params).
+
+    python docs/data/tables.py --check    # exit 1, listing each table or value that differs from its data
+    python docs/data/tables.py --write    # rewrite them in place from the data
+    python docs/data/tables.py --list     # the marker names, by doc
+
+Two markers, in README.md and docs/*.md:
+
+* a table: the lines between ``<!-- table: NAME -->`` and ``<!-- /table -->`` (each marker on a line
+  of its own). NAME is one of the tables ``TABLES`` makes for that doc; every table it makes must
+  appear there.
+* a value in prose: ``<!-- value: NAME -->TEXT<!-- /value -->`` on one line, NAME one of ``values()``
+  (dotted: ``speed.bandsim_tc30_1core``). A value may be quoted in any doc, the README included.
+
+Nothing here simulates: each table is rendered from the CSV and JSON files that the scripts named
+in its doc wrote (benchmarks/readme_figures.sh for speed, the accuracy and end-cap studies'
+summaries, docs/data/reproduction.py, benchmarks/analysis_rates.py, docs/data/calls_old_new.py).
+tests/test_docs_tables.py runs the check. Files are rewritten through a temporary name.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import importlib.util
+import json
+import math
+import os
+import re
+import sys
+from pathlib import Path
+from typing import Callable
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = ROOT / "docs" / "data"
+
+TABLE = re.compile(r"<!-- table: ([\w.-]+) -->\n(.*?)\n?<!-- /table -->", re.S)
+VALUE = re.compile(r"<!-- value: ([\w.-]+) -->(.*?)<!-- /value -->")
+
+
+def _module(path: Path):
+    """A script of the repository as a module (benchmarks/ first on the path, as the scripts expect)."""
+    if str(ROOT / "benchmarks") not in sys.path:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+    spec = importlib.util.spec_from_file_location(f"_docs_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+# ---- number formats -----------------------------------------------------------------------------
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def sci(x: float, digits: int = 2) -> str:
+    """x in the prose's notation: 8.6 × 10⁶ (two significant digits by default)."""
+    mantissa, exponent = f"{x:.{digits - 1}e}".split("e")
+    return f"{mantissa} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}"
+
+
+def signed(x: float, fmt: str = ".2g") -> str:
+    """+0.01, −0.015: a sign always, a true minus."""
+    return format(x, "+" + fmt).replace("-", "−")
+
+
+def pct(x: float, fmt: str = ".2g") -> str:
+    return f"{format(100 * x, fmt)} %"
+
+
+def span(values, fmt: str = ".3g", sep: str = "–") -> str:
+    lo, hi = format(min(values), fmt), format(max(values), fmt)
+    return lo if lo == hi else f"{lo}{sep}{hi}"
+
+
+def band_counts(n_l: int, n_s: int) -> str:
+    """The paper's way of writing a band count: 2 L + 1 S, 1 L, none."""
+    parts = [f"{n} {kind}" for n, kind in ((n_l, "L"), (n_s, "S")) if n]
+    return " + ".join(parts) or "none"
+
+
+# ---- the tables, by doc -------------------------------------------------------------------------
+
+
+def analysis_tables() -> dict:
+    rates = _module(ROOT / "benchmarks" / "analysis_rates.py")
+    calls = _module(DATA / "calls_old_new.py")
+    folder = DATA / "analysis"
+    return {**rates.oscillation_tables(folder), **rates.band_tables(folder), **calls.doc_tables(folder)}
+
+
+def speed_tables() -> dict:
+    return _module(ROOT / "benchmarks" / "readme_tables.py").doc_tables(DATA / "speed")
+
+
+def reproduction_tables() -> dict:
+    return _module(DATA / "reproduction.py").doc_tables(DATA / "reproduce")
+
+
+def _accuracy_table(df: pd.DataFrame) -> str:
+    lines = ["| setting | status | wall s/rev (1 core) | particle-steps/s | speed vs N_dt = 30 | max e error | "
+             "max t_c error | oblique error / impact speed | Δ angle of repose (deg) | Δ radial index | Δ Δseg |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in df.itertuples():
+        tc = pct(r.contact_time_rel_error)
+        if r.stiffness_scale != 1:  # a softer or stiffer spring changes t_c on purpose
+            tc += f" (t_c × {1 / math.sqrt(r.stiffness_scale):g}, by design)"
+        diffs = [f"{format(d, '+.2g')} ± {c:.2g}" for d, c in (
+            (r.surface_angle_deg_diff, r.surface_angle_deg_diff_ci95),
+            (r.radial_segregation_diff, r.radial_segregation_diff_ci95),
+            (r.delta_seg_mean_diff, r.delta_seg_mean_diff_ci95))]
+        lines.append(f"| {r.setting} | {r.status} | {r.wall_s_per_rev:.3g} | {r.particle_steps_per_s:.3g} | "
+                     f"{r.speedup_vs_ndt30:.3g} | {pct(r.e_rel_error)} | {tc} | {r.tangential_error:.2g} | "
+                     + " | ".join(diffs) + " |")
+    return "\n".join(lines)
+
+
+def accuracy_tables() -> dict:
+    folder = DATA / "accuracy"
+    return {f"speed_vs_error_{size}": _accuracy_table(pd.read_csv(folder / f"speed_vs_error_{size}.csv"))
+            for size in ("reduced", "full")}
+
+
+def _layer(kind, share) -> str:
+    text = f"{kind} ({pct(share, '.1f')})" if isinstance(kind, str) else "none"
+    return f"**{text}**" if kind == "S" else text
+
+
+def endwalls_tables() -> dict:
+    runs = pd.read_csv(DATA / "endwalls" / "runs.csv").sort_values(["fill_fraction", "mu_cap"])
+    lines = ["| μ_cap | fill | grains | cap layer left (S volume share) | cap layer right (S volume share) | "
+             "bed's S volume share | end bands | bands (paper's convention) | Δseg | Δseg / mixed bed |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in runs.itertuples():
+        ends = "(mixed bed)" if r.band_state == "mixed" else f"{r.wall_band_left}, {r.wall_band_right}"
+        lines.append(f"| {r.mu_cap:g} | {pct(r.fill_fraction, '.0f')} | {r.n_grains:,} | "
+                     f"{_layer(r.cap_layer_left, r.cap_s_share_left)} | {_layer(r.cap_layer_right, r.cap_s_share_right)} | "
+                     f"{pct(r.cap_s_share_bed, '.1f')} | {ends} | {band_counts(r.n_l_bands_paper, r.n_s_bands_paper)} | "
+                     f"{r.delta_seg:.3f} | {r.delta_seg_ratio:.1f} |")
+    return {"cap_sweep": "\n".join(lines)}
+
+
+def model_tables() -> dict:
+    """The pair constants of the paper's parameters, from the one place the engine takes them."""
+    from bandsim.params import RunConfig
+
+    cfg = RunConfig()
+    names = {"SS": "S–S", "SL": "S–L", "LL": "L–L", "SW": "S–wall", "LW": "L–wall"}
+    lines = ["| pair | R_eff (mm) | m_eff (kg) | k = k0 R_eff/R0 (N/m) | γ = γ0 (R_eff/R0)² (kg/s) | t_c (ms) | e | "
+             "e with F_n clipped at 0 (bandsim) | k as printed, k0 R0/R_eff (N/m) | t_c with it (ms) | e with it |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    from bandsim.params import spring_dashpot
+
+    for key, p in cfg.pair_table().items():
+        printed_k = cfg.k0 * cfg.r0 / p["reff"]
+        printed = spring_dashpot(printed_k, p["gamma"], p["m_eff"])
+        lines.append(f"| {names[key]} | {1e3 * p['reff']:.2f} | {p['m_eff']:.4g} | {p['k']:.0f} | {p['gamma']:.4g} | "
+                     f"{1e3 * p['t_c']:.3f} | {p['e']:.4f} | {p['e_clipped']:.4f} | {printed_k:.0f} | "
+                     f"{1e3 * printed['t_c']:.3f} | {printed['e']:.3f} |")
+    return {"pair_constants": "\n".join(lines)}
+
+
+TABLES: dict[str, Callable[[], dict]] = {
+    "docs/analysis.md": analysis_tables,
+    "docs/speed.md": speed_tables,
+    "docs/accuracy.md": accuracy_tables,
+    "docs/reproduction.md": reproduction_tables,
+    "docs/endwalls.md": endwalls_tables,
+    "docs/model.md": model_tables,
+}
+
+
+# ---- the values ---------------------------------------------------------------------------------
+
+
+def _speed_values() -> dict:
+    d = _module(ROOT / "benchmarks" / "readme_tables.py").load(DATA / "speed")
+    out = {}
+    if d["peer"]:
+        rows = d["peer"]["rows"]
+        out["speed.peer_grains"] = f"{rows[0]['n_grains']:,}"
+        for r in rows:
+            key = f"tc{r['dt_fraction']:g}_{r['cores']}core{'s' if r['cores'] > 1 else ''}"
+            out[f"speed.bandsim_{key}"] = sci(r["bandsim_particle_steps_per_s"])
+            out[f"speed.lammps_{key}"] = sci(r["lammps_particle_steps_per_s"])
+        out["speed.ratio_range"] = span([r["ratio"] for r in rows], ".2f")
+    if d["rows"]:
+        rows = d["rows"]
+        for r in rows:
+            out[f"speed.throughput_{r['n_grains']}_{r['threads']}t"] = sci(r["particle_steps_per_s"])
+        out["speed.bytes_per_grain"] = span([r["memory_bytes_per_grain"] for r in rows], ",.0f")
+        one = [1e9 / r["particle_steps_per_s"] for r in rows if r["threads"] == 1]
+        out["speed.ns_per_step_1t"] = span(one, ".0f")
+        out["speed.cost_ratio_1t"] = f"{max(one) / min(one):.2f}"
+        out["speed.grains_range"] = span([r["n_grains"] for r in rows], ",d")
+    return out
+
+
+def _accuracy_values() -> dict:
+    out = {}
+    for size in ("reduced", "full"):
+        df = pd.read_csv(DATA / "accuracy" / f"speed_vs_error_{size}.csv").set_index("setting")
+        for setting in ("ndt5", "ndt10"):
+            r = df.loc[setting]
+            key = f"accuracy.{size}.{setting}"
+            out[f"{key}.speedup"] = f"{r.speedup_vs_ndt30:.2g}"
+            out[f"{key}.e_error"] = pct(r.e_rel_error)
+            out[f"{key}.t_c_error"] = pct(r.contact_time_rel_error)
+            out[f"{key}.oblique_error"] = pct(r.tangential_error, ".1g")
+            out[f"{key}.angle_diff"] = f"{signed(r.surface_angle_deg_diff)} ± {r.surface_angle_deg_diff_ci95:.2g}°"
+            out[f"{key}.radial_diff"] = f"{signed(r.radial_segregation_diff)} ± {r.radial_segregation_diff_ci95:.2g}"
+            out[f"{key}.delta_seg_diff"] = f"{signed(r.delta_seg_mean_diff, '.1g')} ± {r.delta_seg_mean_diff_ci95:.2g}"
+        out[f"accuracy.{size}.angle_mean"] = f"{df.loc['ndt60'].surface_angle_deg:.1f}°"
+        out[f"accuracy.{size}.ci_angle"] = span(df.surface_angle_deg_diff_ci95, ".2g")
+    return out
+
+
+def _reproduction_values() -> dict:
+    claims = json.loads((DATA / "reproduce" / "claims.json").read_text())
+    runs = pd.read_csv(DATA / "reproduce" / "runs.csv").set_index("run_id")
+    out = {}
+    for r in ("B", "C"):
+        out[f"reproduction.{r}.first_pattern_rev"] = f"{claims[r]['first_3L2S_rev']:g}"
+        out[f"reproduction.{r}.merged_rev"] = f"{claims[r]['first_2L1S_after_rev']:g}"
+        out[f"reproduction.{r}.particle_steps_per_s"] = sci(runs.loc[r, "particle_steps_per_s"])
+        out[f"reproduction.{r}.wall_min"] = f"{runs.loc[r, 'wall_time_s'] / 60:.0f}"
+    out["reproduction.grains"] = f"{int(runs.n_grains.iloc[0]):,}"
+    out["reproduction.revolutions"] = f"{runs.rotations.max():.0f}"
+    return out
+
+
+def _model_values() -> dict:
+    from bandsim.params import RunConfig
+
+    cfg = RunConfig()
+    table = cfg.pair_table()
+    return {"model.t_c_min_ms": f"{1e3 * cfg.collision_time:.3f}",
+            "model.dt_s": sci(cfg.dt, 3),
+            "model.steps_per_rev": f"{1 / cfg.rotation_rate / cfg.dt:,.0f}",
+            "model.e_grains": f"{table['SS']['e']:.4f}",
+            "model.e_walls": f"{table['SW']['e']:.4f}"}
+
+
+def values() -> dict:
+    return {**_speed_values(), **_accuracy_values(), **_reproduction_values(), **_model_values()}
+
+
+# ---- check and write ----------------------------------------------------------------------------
+
+
+def docs() -> list[Path]:
+    return [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def render(text: str, tables: dict, vals: dict) -> str:
+    """``text`` with every marked table and value replaced by the generated one (unknown names kept)."""
+    text = TABLE.sub(lambda m: (f"<!-- table: {m[1]} -->\n{tables[m[1]]}\n<!-- /table -->"
+                                if m[1] in tables else m[0]), text)
+    return VALUE.sub(lambda m: f"<!-- value: {m[1]} -->{vals[m[1]]}<!-- /value -->" if m[1] in vals else m[0], text)
+
+
+def problems(name: str, text: str, tables: dict, vals: dict, diff: bool = False) -> list[str]:
+    """What differs in one doc: stale or unknown tables and values, and generated tables without a marker."""
+    out = []
+    found = {}
+    for m in TABLE.finditer(text):
+        found[m[1]] = m[2]
+        if m[1] not in tables:
+            out.append(f"{name}: table {m[1]!r} has no generator (known here: {', '.join(sorted(tables)) or 'none'})")
+        elif m[2] != tables[m[1]]:
+            out.append(f"{name}: table {m[1]!r} differs from its data")
+            if diff:
+                out.extend(difflib.unified_diff(m[2].splitlines(), tables[m[1]].splitlines(), "doc", "data",
+                                                lineterm="", n=0))
+    out += [f"{name}: table {t!r} is generated but has no marker" for t in tables if t not in found]
+    for m in VALUE.finditer(text):
+        if m[1] not in vals:
+            out.append(f"{name}: value {m[1]!r} has no generator")
+        elif m[2] != vals[m[1]]:
+            out.append(f"{name}: value {m[1]!r} is {m[2]!r} in the doc, {vals[m[1]]!r} from the data")
+    return out
+
+
+def run(write: bool = False, diff: bool = False) -> list[str]:
+    """Check (or rewrite) every doc; the problems found (after a write: those a write cannot fix)."""
+    vals = values()
+    out = []
+    for path in docs():
+        rel = path.relative_to(ROOT).as_posix()
+        tables = TABLES[rel]() if rel in TABLES else {}
+        text = path.read_text()
+        if write:
+            new = render(text, tables, vals)
+            if new != text:
+                tmp = path.with_name(f".{path.name}.tmp")
+                tmp.write_text(new)
+                os.replace(tmp, path)
+                print(f"{rel}: rewritten", file=sys.stderr)
+            text = new
+        out += problems(rel, text, tables, vals, diff)
+    missing = [d for d in TABLES if not (ROOT / d).exists()]
+    return out + [f"{d}: has tables but the file is missing" for d in missing]
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--check", action="store_true", help="exit 1 if a table or value differs from its data")
+    what.add_argument("--write", action="store_true", help="rewrite every marked table and value from the data")
+    what.add_argument("--list", action="store_true", help="print the marker names by doc")
+    p.add_argument("--diff", action="store_true", help="with --check: show how each stale table differs")
+    a = p.parse_args(argv)
+    if a.list:
+        for doc, make in TABLES.items():
+            print(f"{doc}: tables {', '.join(make())}")
+        print("values (any doc): " + ", ".join(sorted(values())))
+        return 0
+    found = run(write=a.write, diff=a.diff)
+    for line in found:
+        print(line)
+    if found and a.check:
+        print("run: python docs/data/tables.py --write", file=sys.stderr)
+    return 1 if found else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
