@@ -1,32 +1,63 @@
-"""The measured tables of docs/analysis.md are those its scripts make from the files under docs/data/analysis."""
+"""The docs' tables of measured figures, and the values their prose quotes, are those docs/data/tables.py makes from docs/data/."""
 
 import importlib.util
-import re
-import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT / "docs" / "data" / "analysis"
 
 
-def _script(path: Path):
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    spec = importlib.util.spec_from_file_location(path.stem, path)
+@pytest.fixture(scope="module")
+def tables():
+    spec = importlib.util.spec_from_file_location("docs_tables", ROOT / "docs" / "data" / "tables.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
 
 
-def _doc_tables() -> dict:
-    text = (ROOT / "docs" / "analysis.md").read_text()
-    return {m.group(1): m.group(2) for m in re.finditer(r"<!-- table: ([\w.-]+) -->\n(.*?)\n<!-- /table -->", text, re.S)}
+def test_every_doc_matches_its_data(tables):
+    found = tables.run(write=False)
+    assert not found, "\n".join(found) + "\nrerun: python docs/data/tables.py --write"
 
 
-def test_every_marked_table_is_the_scripts_rendering_of_its_csv():
-    rates = _script(ROOT / "benchmarks" / "analysis_rates.py")
-    calls = _script(ROOT / "docs" / "data" / "calls_old_new.py")
-    made = {**rates.oscillation_tables(DATA), **rates.band_tables(DATA), **calls.doc_tables(DATA)}
-    in_doc = _doc_tables()
-    assert set(in_doc) == set(made), "a marked table has no script, or a script's table no marker"
-    for name, table in made.items():
-        assert in_doc[name] == table, f"docs/analysis.md table {name!r} differs from its CSV: rerun its script with --docs"
+def test_every_doc_with_tables_has_its_markers(tables):
+    for doc in tables.TABLES:
+        text = (ROOT / doc).read_text()
+        assert tables.TABLE.search(text), f"{doc} has generated tables but no table marker"
+
+
+def test_a_stale_table_is_reported_and_rewritten(tables):
+    text = "intro\n<!-- table: t -->\n| a |\n| 1 |\n<!-- /table -->\nrest\n"
+    made = {"t": "| a |\n| 2 |"}
+    found = tables.problems("doc.md", text, made, {})
+    assert found == ["doc.md: table 't' differs from its data"]
+    new = tables.render(text, made, {})
+    assert new == "intro\n<!-- table: t -->\n| a |\n| 2 |\n<!-- /table -->\nrest\n"
+    assert tables.problems("doc.md", new, made, {}) == []
+
+
+def test_a_stale_value_is_reported_and_rewritten(tables):
+    text = "runs at <!-- value: speed.x -->8.6 × 10⁶<!-- /value --> particle-steps/s\n"
+    found = tables.problems("doc.md", text, {}, {"speed.x": "9.1 × 10⁶"})
+    assert len(found) == 1 and "speed.x" in found[0] and "9.1 × 10⁶" in found[0]
+    new = tables.render(text, {}, {"speed.x": "9.1 × 10⁶"})
+    assert new == "runs at <!-- value: speed.x -->9.1 × 10⁶<!-- /value --> particle-steps/s\n"
+
+
+def test_unknown_markers_and_missing_markers_are_reported(tables):
+    text = "<!-- table: nobody -->\nx\n<!-- /table -->\n<!-- value: no.such -->1<!-- /value -->\n"
+    found = tables.problems("doc.md", text, {"made": "| m |"}, {})
+    assert any("'nobody' has no generator" in f for f in found)
+    assert any("'made' is generated but has no marker" in f for f in found)
+    assert any("'no.such' has no generator" in f for f in found)
+    # rendering leaves what it cannot make untouched
+    assert tables.render(text, {}, {}) == text
+
+
+def test_number_formats(tables):
+    assert tables.sci(8.6e6) == "8.6 × 10⁶"
+    assert tables.sci(3.98465e-5, 3) == "3.98 × 10⁻⁵"
+    assert tables.signed(-0.015) == "−0.015"
+    assert tables.band_counts(2, 1) == "2 L + 1 S" and tables.band_counts(1, 0) == "1 L"
+    assert tables.band_counts(0, 0) == "none"

@@ -207,12 +207,14 @@ def claims_table(claims: dict, merging: dict) -> str:
 
 
 def runs_table(runs: pd.DataFrame) -> str:
-    """Size and cost of each run, from the study's runs.csv."""
-    lines = ["| run | μ_SS | μ_LL | grains (small + large) | revolutions | steps | engine wall time (min) "
-             "| particle-steps/s |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    """Size and cost of each run, from the study's runs.csv. The time is that of the rotating phase,
+    grains x steps / particle-steps/s: a resumed run's wall_time_s counts its last process only."""
+    lines = ["| run | μ_SS | μ_LL | grains (small + large) | revolutions | steps | particle-steps/s "
+             "(1 thread) | time of the rotating phase (min) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in runs.itertuples():
+        minutes = r.n_grains * r.steps / r.particle_steps_per_s / 60
         lines.append(f"| {r.run_id} | {r.mu_ss:g} | {r.mu_ll:g} | {r.n_grains:,} ({r.n_small:,} + {r.n_large:,}) | "
-                     f"{r.rotations:.0f} | {r.steps:,} | {r.wall_time_s / 60:.1f} | {r.particle_steps_per_s:.3g} |")
+                     f"{r.rotations:.0f} | {r.steps:,} | {r.particle_steps_per_s:.3g} | {minutes:.0f} |")
     return "\n".join(lines)
 
 
@@ -221,20 +223,6 @@ def doc_tables(folder: Path) -> dict:
     claims = json.loads((folder / "claims.json").read_text())
     merging = {r: json.loads((folder / f"merging_{r}.json").read_text()) for r in ("B", "C")}
     return {"claims": claims_table(claims, merging), "runs": runs_table(pd.read_csv(folder / "runs.csv"))}
-
-
-def doc_values(folder: Path) -> dict:
-    """Headline values of docs/reproduction.md (and the front page) from the same files."""
-    claims = json.loads((folder / "claims.json").read_text())
-    runs = pd.read_csv(folder / "runs.csv").set_index("run_id")
-    out = {}
-    for r in ("B", "C"):
-        c = claims[r]
-        out[f"reproduction.{r}.merged_rev"] = f"{c['first_2L1S_after_rev']:g}"
-        out[f"reproduction.{r}.first_pattern_rev"] = f"{c['first_3L2S_rev']:g}"
-        out[f"reproduction.{r}.particle_steps_per_s"] = f"{runs.loc[r, 'particle_steps_per_s']:.2g}"
-        out[f"reproduction.{r}.wall_min"] = f"{runs.loc[r, 'wall_time_s'] / 60:.0f}"
-    return out
 
 
 def main(argv=None) -> int:

@@ -195,6 +195,19 @@ def _speed_values() -> dict:
         out["speed.ns_per_step_1t"] = span(one, ".0f")
         out["speed.cost_ratio_1t"] = f"{max(one) / min(one):.2f}"
         out["speed.grains_range"] = span([r["n_grains"] for r in rows], ",d")
+        up = [r["speedup_vs_first"] for r in rows if r["threads"] == 2]
+        if up:
+            out["speed.two_thread_speedup"] = span(up, ".2f")
+    # the profile's largest part at the peer benchmark's size (13,000 grains), one thread
+    prof = [p for p in d["profiles"] if p["threads"] == 1]
+    if prof:
+        p = min(prof, key=lambda p: abs(p["n_grains"] - 13000))
+        top = max(p["parts"], key=lambda r: r["ns_per_grain_step"])
+        out["speed.profile_grains"] = f"{p['n_grains']:,}"
+        out["speed.profile_top_part"] = top["part"]
+        out["speed.profile_top_ns"] = f"{top['ns_per_grain_step']:.0f}"
+        out["speed.profile_step_ns"] = f"{p['measured_ns_per_grain_step']:.0f}"
+        out["speed.profile_top_share"] = pct(top["ns_per_grain_step"] / p["measured_ns_per_grain_step"], ".0f")
     return out
 
 
@@ -225,9 +238,31 @@ def _reproduction_values() -> dict:
         out[f"reproduction.{r}.first_pattern_rev"] = f"{claims[r]['first_3L2S_rev']:g}"
         out[f"reproduction.{r}.merged_rev"] = f"{claims[r]['first_2L1S_after_rev']:g}"
         out[f"reproduction.{r}.particle_steps_per_s"] = sci(runs.loc[r, "particle_steps_per_s"])
-        out[f"reproduction.{r}.wall_min"] = f"{runs.loc[r, 'wall_time_s'] / 60:.0f}"
+        row = runs.loc[r]
+        out[f"reproduction.{r}.rotation_min"] = f"{row.n_grains * row.steps / row.particle_steps_per_s / 60:.0f}"
+    import xarray as xr
+
+    worst = []
+    for r in ("B", "C"):
+        with xr.open_dataset(DATA / "reproduce" / f"{r}.nc") as d:
+            worst.append(float(d.attrs["worst_overlap"]))
+    out["reproduction.worst_overlap"] = f"{max(worst):.2f}"
+    shares = [claims[r][f"cap_s_share_{s}"] for r in ("B", "C") for s in ("left", "right")]
+    out["reproduction.cap_s_share"] = span([100 * x for x in shares], ".1f") + " %"
     out["reproduction.grains"] = f"{int(runs.n_grains.iloc[0]):,}"
     out["reproduction.revolutions"] = f"{runs.rotations.max():.0f}"
+    return out
+
+
+def _endwalls_values() -> dict:
+    runs = pd.read_csv(DATA / "endwalls" / "runs.csv")
+    caps = pd.concat([runs[["fill_fraction", "mu_cap", f"cap_layer_{s}", f"cap_s_share_{s}"]]
+                      .set_axis(["fill", "mu_cap", "layer", "share"], axis=1) for s in ("left", "right")])
+    low = caps[caps.fill == caps.fill.min()]
+    s_layers = caps[caps.layer == "S"]
+    out = {"endwalls.low_fill_s_share": span(100 * low.share, ".0f") + " %"}
+    if len(s_layers):
+        out["endwalls.s_layer_share"] = span(100 * s_layers.share, ".0f") + " %"
     return out
 
 
@@ -244,7 +279,8 @@ def _model_values() -> dict:
 
 
 def values() -> dict:
-    return {**_speed_values(), **_accuracy_values(), **_reproduction_values(), **_model_values()}
+    return {**_speed_values(), **_accuracy_values(), **_reproduction_values(), **_endwalls_values(),
+            **_model_values()}
 
 
 # ---- check and write ----------------------------------------------------------------------------
