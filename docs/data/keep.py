@@ -1,11 +1,11 @@
-"""Keep a study's small run files under docs/data/ (the data behind the README's figures).
+"""Keep a study's small run files under docs/data/ (the data behind the docs' figures and tables).
 
     python docs/data/keep.py NAME [--results results] [--runs RUN ...] [--no-summary]
 
 Copies into docs/data/NAME/: the study summary (results/summary/*.csv), and for each run its
 metrics.json and its run file without the particle snapshots (the `snapshot` dimension), the
 rest compressed (zlib): c_s and c_l counts, the per-slice radial means, the cap profiles and the
-time series. Every figure of the README can be redrawn from these with bandsim.analysis and
+time series. Every figure and table of the study can be redrawn from these with bandsim.analysis and
 bandsim.plots. Files are written to a temporary name and renamed.
 """
 

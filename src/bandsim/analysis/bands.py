@@ -22,7 +22,7 @@ Band counting (``count_bands``; docs/analysis.md gives the rates behind each cho
   end caps are kept (the complement of a significant neighbour).
 * Counts: ``n_s_bands``, ``n_l_bands`` count every band; the paper's convention
   (``n_s_bands_paper``, ``n_l_bands_paper``) leaves out S-bands touching an end cap, which the
-  paper treats as wall layers (NOTES.md). The thin layer on each cap is measured apart, from the
+  paper treats as wall layers (docs/model.md, "Counting bands"). The thin layer on each cap is measured apart, from the
   cap histograms (``bandsim.analysis.caps``).
 """
 
