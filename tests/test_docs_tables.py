@@ -45,6 +45,13 @@ def test_a_stale_value_is_reported_and_rewritten(tables):
     assert new == "runs at <!-- value: speed.x -->9.1 × 10⁶<!-- /value --> particle-steps/s\n"
 
 
+def test_a_value_marker_opening_a_line_is_reported(tables):
+    text = "the drum turns at\n<!-- value: a -->2<!-- /value --> rev/s\n"
+    found = tables.problems("doc.md", text, {}, {"a": "2"})
+    assert found and "doc.md:2: a value marker starts the line" in found[0]
+    assert tables.problems("doc.md", "the drum turns at <!-- value: a -->2<!-- /value -->\n", {}, {"a": "2"}) == []
+
+
 def test_unknown_markers_and_missing_markers_are_reported(tables):
     text = "<!-- table: nobody -->\nx\n<!-- /table -->\n<!-- value: no.such -->1<!-- /value -->\n"
     found = tables.problems("doc.md", text, {"made": "| m |"}, {})

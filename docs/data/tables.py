@@ -10,7 +10,8 @@ Two markers, in README.md and docs/*.md:
   of its own). NAME is one of the tables ``TABLES`` makes for that doc; every table it makes must
   appear there.
 * a value in prose: ``<!-- value: NAME -->TEXT<!-- /value -->`` on one line, NAME one of ``values()``
-  (dotted: ``speed.bandsim_tc30_1core``). A value may be quoted in any doc, the README included.
+  (dotted: ``speed.bandsim_tc30_1core``). A value may be quoted in any doc, the README included. It
+  must not open a line: markdown takes a line that opens with an HTML comment for raw HTML.
 
 Nothing here simulates: each table is rendered from the CSV and JSON files that the scripts named
 in its doc wrote (benchmarks/readme_figures.sh for speed, the accuracy and end-cap studies'
@@ -311,6 +312,10 @@ def problems(name: str, text: str, tables: dict, vals: dict, diff: bool = False)
                 out.extend(difflib.unified_diff(m[2].splitlines(), tables[m[1]].splitlines(), "doc", "data",
                                                 lineterm="", n=0))
     out += [f"{name}: table {t!r} is generated but has no marker" for t in tables if t not in found]
+    for n, line in enumerate(text.splitlines(), 1):
+        if re.match(r"\s*<!-- value:", line):  # an HTML comment that opens a line opens an HTML block
+            out.append(f"{name}:{n}: a value marker starts the line, so the line would show as raw HTML: "
+                       "put some text before it")
     for m in VALUE.finditer(text):
         if m[1] not in vals:
             out.append(f"{name}: value {m[1]!r} has no generator")
