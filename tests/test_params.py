@@ -24,7 +24,7 @@ def test_defaults_are_the_papers():
     assert (c.r0, c.k0, c.gamma0, c.gamma_t) == (4e-3, 400.0, 0.012, 6.0)
     assert c.R_d == pytest.approx(40 * 2.4e-3)
     assert c.rotation_rate == 0.5 and c.dt_fraction == 30
-    assert c.mu_SL == pytest.approx(0.5 * (c.mu_ss + c.mu_ll))
+    assert c.mu_small_large == pytest.approx(0.5 * (c.mu_ss + c.mu_ll))
     # equal total volumes: N_S = 8 N_L
     assert c.n_small == pytest.approx(8 * c.n_large, rel=2e-3)
 
@@ -156,11 +156,11 @@ def test_schema_and_validation_agree_at_every_bound(name):
 
 def test_new_keys_resolve_and_validate():
     c = RunConfig(mu_sw=0.4, mu_lw=0.7)
-    assert (c.mu_cap_S, c.mu_cap_L) == (0.4, 0.7)  # null -> the cylinder's values
+    assert (c.mu_cap_small, c.mu_cap_large) == (0.4, 0.7)  # null -> the cylinder's values
     c = RunConfig.from_dict({"mu_cap_s": 0.1, "mu_cap_l": 1.0, "caps_rotate": False,
                              "friction_solver": "explicit",
                              "snapshot_revolutions": [0, 1, 2], "revolutions": 2})
-    assert (c.mu_cap_S, c.mu_cap_L, c.caps_rotate, c.friction_solver) == (0.1, 1.0, False, "explicit")
+    assert (c.mu_cap_small, c.mu_cap_large, c.caps_rotate, c.friction_solver) == (0.1, 1.0, False, "explicit")
     assert c.snapshot_revolutions == (0.0, 1.0, 2.0) and c.to_dict()["snapshot_revolutions"] == [0.0, 1.0, 2.0]
     r = c.resolved()
     assert (r["mu_cap_s"], r["mu_cap_l"], r["caps_rotate"], r["friction_solver"]) == (0.1, 1.0, False, "explicit")
@@ -210,15 +210,14 @@ def test_derived_overlap_bound_of_the_papers_drum():
     assert RunConfig.from_dict(c.to_dict()) == c
 
 
-def test_bit_neutral_keys_leave_the_hash_and_threads_follow_the_flag():
-    from bandsim.params import BIT_NEUTRAL, THREADS_BIT_NEUTRAL
+def test_bit_neutral_keys_leave_the_hash():
+    from bandsim.params import BIT_NEUTRAL
 
-    assert {"max_overlap", "checkpoint_every_rev"} <= BIT_NEUTRAL
-    assert ("threads" in BIT_NEUTRAL) == THREADS_BIT_NEUTRAL
+    assert {"max_overlap", "checkpoint_every_rev", "threads"} <= BIT_NEUTRAL
     base = RunConfig()
     assert base.replace(max_overlap=0.7).config_hash() == base.config_hash()
     assert base.replace(checkpoint_every_rev=3.0).config_hash() == base.config_hash()
-    assert (base.replace(threads=2).config_hash() == base.config_hash()) == THREADS_BIT_NEUTRAL
+    assert base.replace(threads=2).config_hash() == base.config_hash()
     for key, value in (("mu_cap_s", 0.2), ("caps_rotate", False), ("friction_solver", "explicit"),
                        ("snapshot_revolutions", [1.0])):
         assert base.replace(**{key: value}).config_hash() != base.config_hash(), key

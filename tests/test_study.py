@@ -317,9 +317,7 @@ def test_checkpoint_folder_follows_the_result_bits_only(tmp_path):
     base = study.checkpoint_dir_for(cfg, out)
     assert study.checkpoint_dir_for(cfg, out, {"max_overlap": 0.8, "checkpoint_every_rev": 2.0}) == base
     assert study.checkpoint_dir_for({**cfg, "mu_sw": 0.4}, out) != base
-    from bandsim.params import THREADS_BIT_NEUTRAL
-
-    assert (study.checkpoint_dir_for(cfg, out, {"threads": 2}) == base) == THREADS_BIT_NEUTRAL
+    assert study.checkpoint_dir_for(cfg, out, {"threads": 2}) == base
 
 
 def test_paper_reproduce_and_endwall_configs():

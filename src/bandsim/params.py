@@ -31,11 +31,6 @@ MU_CAPS = 3
 PAIR_TYPES = ("SS", "SL", "LL", "SW", "LW")
 FRICTION_SOLVERS = ("implicit", "explicit")
 
-# Whether the thread count changes result bits. The engine is being made bit-identical for any
-# thread count; once the lead confirms it, flip this to True: threads then leave the checkpoint's
-# config hash and the study's checkpoint names, and a run may resume with another thread count.
-THREADS_BIT_NEUTRAL = True
-
 # Explicit integration of the normal spring-dashpot is stable for omega0*dt < 2 (pi/dt_fraction < 2,
 # dt_fraction > pi/2); accuracy needs far more. 5 is the coarsest the accuracy study examines.
 MIN_DT_FRACTION = 5.0
@@ -48,6 +43,11 @@ OVERLAP_CEILING = 0.9
 
 class ConfigError(ValueError):
     """A run configuration that cannot run; the message names key, value and allowed range."""
+
+
+class ArgumentError(ValueError):
+    """A bad argument to a run that is not a parameter (an output name, the SLURM environment);
+    like a ConfigError, it is bad input (exit status 2)."""
 
 
 # ---- the parameter table ------------------------------------------------------------------------
@@ -215,7 +215,8 @@ class RunConfig:
                                       "radius", "(0, 1)", kind="float", bit_neutral=True,
                                       null_means="min(0.9, 1.5 x the overlap of an impact at sqrt(4 g R_d) + 2 pi f R_d)")
     seed: int = param(1, "", "random seed of the filling", f"[0, {2**63 - 1}]")
-    threads: int = param(1, "threads", "Numba threads", "[1, 1024]", bit_neutral=THREADS_BIT_NEUTRAL)
+    # the engine gives the same bits for any thread count (its blocks are the grid's, not the threads')
+    threads: int = param(1, "threads", "Numba threads", "[1, 1024]", bit_neutral=True)
     checkpoint_every_rev: float | None = param(None, "rev", "checkpoint interval (a whole number of sampling "
                                                "intervals, the nearest)", "(0, 1e6]", kind="float",
                                                bit_neutral=True, null_means="checkpoints only on SIGTERM/SIGINT")
@@ -284,9 +285,9 @@ class RunConfig:
         d.update(
             r_large=self.R_L,
             drum_radius=self.R_d,
-            mu_sl=self.mu_SL,
-            mu_cap_s=self.mu_cap_S,
-            mu_cap_l=self.mu_cap_L,
+            mu_sl=self.mu_small_large,
+            mu_cap_s=self.mu_cap_small,
+            mu_cap_l=self.mu_cap_large,
             skin=self.skin_m,
             slice_width=self.slice_width_m,
             n_grains=self.n_small + self.n_large,
@@ -387,16 +388,17 @@ class RunConfig:
         return 40.0 * self.r_small if self.drum_radius is None else float(self.drum_radius)
 
     @property
-    def mu_SL(self) -> float:
+    def mu_small_large(self) -> float:
+        """Small-large friction (mu_sl, default (mu_ss + mu_ll)/2)."""
         return 0.5 * (self.mu_ss + self.mu_ll) if self.mu_sl is None else float(self.mu_sl)
 
     @property
-    def mu_cap_S(self) -> float:
+    def mu_cap_small(self) -> float:
         """Small bead - end cap friction (mu_cap_s, default mu_sw)."""
         return float(self.mu_sw) if self.mu_cap_s is None else float(self.mu_cap_s)
 
     @property
-    def mu_cap_L(self) -> float:
+    def mu_cap_large(self) -> float:
         """Large bead - end cap friction (mu_cap_l, default mu_lw)."""
         return float(self.mu_lw) if self.mu_cap_l is None else float(self.mu_cap_l)
 
@@ -518,7 +520,7 @@ class RunConfig:
 
     def pair_table(self) -> dict[str, dict[str, float]]:
         """Per pair type: Reff, m_eff, k, gamma, mu, collision time, restitution (clipped and not)."""
-        mu = {"SS": self.mu_ss, "SL": self.mu_SL, "LL": self.mu_ll, "SW": self.mu_sw, "LW": self.mu_lw}
+        mu = {"SS": self.mu_ss, "SL": self.mu_small_large, "LL": self.mu_ll, "SW": self.mu_sw, "LW": self.mu_lw}
         out = {}
         for name, (reff, meff) in self._pair_geometry().items():
             k, g = self.pair_stiffness(reff)
@@ -541,11 +543,11 @@ class RunConfig:
         wall-wall entries are 0."""
         m = np.zeros((4, 4))
         m[0, 0], m[1, 1] = self.mu_ss, self.mu_ll
-        m[0, 1] = m[1, 0] = self.mu_SL
+        m[0, 1] = m[1, 0] = self.mu_small_large
         m[0, MU_CYLINDER] = m[MU_CYLINDER, 0] = self.mu_sw
         m[1, MU_CYLINDER] = m[MU_CYLINDER, 1] = self.mu_lw
-        m[0, MU_CAPS] = m[MU_CAPS, 0] = self.mu_cap_S
-        m[1, MU_CAPS] = m[MU_CAPS, 1] = self.mu_cap_L
+        m[0, MU_CAPS] = m[MU_CAPS, 0] = self.mu_cap_small
+        m[1, MU_CAPS] = m[MU_CAPS, 1] = self.mu_cap_large
         return m
 
 
