@@ -216,7 +216,7 @@ def test_state_alone_continues_the_run_bit_for_bit(rotating):
     if hasattr(System, "from_state"):
         b = System.from_state(cfg, state)
     else:
-        b = System.from_config(cfg, state["pos"], state["radius"], state["species"])
+        b = System(cfg, state["pos"], state["radius"], state["species"])
         b.load_state(state)
     b.omega_drum = a.omega_drum
     for s in (a, b):

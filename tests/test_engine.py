@@ -16,7 +16,7 @@ def dense_bed():
     """A poured, partly settled bed of ~3,000 grains in a 6 cm x 20 cm drum, rotating."""
     cfg = RunConfig(n_grains=3000, drum_radius=0.06, drum_length=0.2, mu_ss=0.3, mu_ll=0.6)
     pos, radius, species = rain(cfg, np.random.default_rng(4))
-    s = System.from_config(cfg, pos, radius, species)
+    s = System(cfg, pos, radius, species)
     s.run(3000)  # the gas has fallen: a dense bed with many contacts
     s.omega_drum = cfg.omega_drum
     s.run(200)
@@ -93,7 +93,7 @@ def test_pair_forces_conserve_momentum():
     pos, radius, species = rain(cfg.replace(drum_radius=0.05, drum_length=0.1), rng)
     pos[:, 2] += 0.15
     vel = rng.normal(0.0, 0.2, pos.shape)
-    s = System.from_config(cfg, pos, radius, species, gravity=(0.0, 0.0, 0.0), vel=vel)
+    s = System(cfg, pos, radius, species, gravity=(0.0, 0.0, 0.0), vel=vel)
     p0 = (s.mass[:, None] * s.vel).sum(axis=0)
     s.run(2000)
     p1 = (s.mass[:, None] * s.vel).sum(axis=0)

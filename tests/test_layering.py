@@ -1,7 +1,7 @@
 """The module layering of the guide: no file imports a module above it.
 
-params < kernels < system/fill/observe/store/checkpoint < runner < analysis/plots (the schema only)
-< study/cli. The engine (what a run executes) is derived from the imports of bandsim.runner
+params/threads < kernels < system/fill/observe/store/checkpoint/recorder < runner < analysis/plots
+(the schema only) < study/cli/command. The engine (what a run executes) is derived from the imports of bandsim.runner
 (bandsim.provenance.engine_modules), not listed here, so a new engine module is covered at once.
 """
 
@@ -17,12 +17,12 @@ from bandsim import provenance
 PKG = Path(bandsim.__file__).parent
 # level of each top-level module or package (a module may import its own level or below)
 LEVELS = {
-    "params": 0, "atomic": 0, "provenance": 0,
+    "params": 0, "atomic": 0, "provenance": 0, "threads": 0,
     "kernels": 1,
-    "system": 2, "fill": 2, "observe": 2, "store": 2, "checkpoint": 2,
+    "system": 2, "fill": 2, "observe": 2, "store": 2, "checkpoint": 2, "recorder": 2,
     "runner": 3, "collide": 3, "bench": 3,
     "analysis": 4, "plots": 4,
-    "study": 5, "cli": 5, "accuracy": 5,
+    "study": 5, "cli": 5, "command": 5, "accuracy": 5,
 }
 
 
@@ -56,10 +56,12 @@ def test_no_module_imports_one_above_it(module):
 def test_engine_is_derived_and_complete():
     engine = set(provenance.engine_modules())
     # what a run executes, found through the imports: the kernels and every engine layer
-    for name in ("bandsim.params", "bandsim.system", "bandsim.fill", "bandsim.observe", "bandsim.store",
-                 "bandsim.checkpoint", "bandsim.runner", "bandsim.kernels.integrate"):
+    for name in ("bandsim.params", "bandsim.threads", "bandsim.system", "bandsim.fill", "bandsim.observe",
+                 "bandsim.store", "bandsim.checkpoint", "bandsim.recorder", "bandsim.runner",
+                 "bandsim.kernels.integrate"):
         assert name in engine
-    assert not any(m.startswith(("bandsim.analysis", "bandsim.study", "bandsim.plots", "bandsim.cli")) for m in engine)
+    assert not any(m.startswith(("bandsim.analysis", "bandsim.study", "bandsim.plots", "bandsim.cli",
+                                 "bandsim.command")) for m in engine)
 
 
 def test_analysis_and_plots_never_import_the_engine():

@@ -21,8 +21,8 @@ def _incline(mu, theta_deg, species=SPECIES_SMALL, t_run=0.12):
     m = cfg.density * 4 / 3 * math.pi * r**3
     k = cfg.k0 * r / cfg.r0
     z0 = r - m * G * math.cos(th) / k  # static overlap
-    s = System.from_config(cfg, np.array([[-0.08, 0.0, z0]]), [r], [species], drum_radius=0.1,
-                           drum_length=0.1, gravity=g)
+    s = System(cfg, np.array([[-0.08, 0.0, z0]]), [r], [species], drum_radius=0.1,
+               drum_length=0.1, gravity=g)
     s.run(int(0.02 / s.dt))
     v1, t1 = s.vel[0, 0], s.time
     s.run(int(t_run / s.dt))
@@ -83,8 +83,8 @@ def test_energy_conserved_without_damping_and_friction():
     cfg = RunConfig(gamma0=0.0, mu_ss=0.0, mu_ll=0.0, mu_sl=0.0, mu_sw=0.0, mu_lw=0.0, dt_fraction=60)
     pos, radius, species, vel, omega = _lattice_gas(cfg, 0.05, 0.08, 0.1, seed=3)
     assert len(pos) > 250
-    s = System.from_config(cfg, pos, radius, species, drum_radius=0.05, drum_length=0.08,
-                           gravity=(0.0, 0.0, 0.0), vel=vel, omega=omega)
+    s = System(cfg, pos, radius, species, drum_radius=0.05, drum_length=0.08,
+               gravity=(0.0, 0.0, 0.0), vel=vel, omega=omega)
     s.run(1)
     e0 = _total_energy(s)
     errs = []
@@ -105,8 +105,8 @@ def test_corner_contact_balances_both_walls():
     r = cfg.R_L
     g = (0.0, -G / math.sqrt(2), -G / math.sqrt(2))
     rd = 0.05
-    s = System.from_config(cfg, np.array([[0.0, -(rd - r) + 1e-4, r + 2e-4]]), [r],
-                           [SPECIES_LARGE], drum_radius=rd, drum_length=0.05, gravity=g)
+    s = System(cfg, np.array([[0.0, -(rd - r) + 1e-4, r + 2e-4]]), [r],
+               [SPECIES_LARGE], drum_radius=rd, drum_length=0.05, gravity=g)
     s.run(int(0.6 / s.dt))
     m = 1 / s.inv_mass[0]
     k = cfg.k0 * r / cfg.r0

@@ -1,8 +1,11 @@
 """A whole run: the netCDF schema of docs/schema.md, and reproducibility."""
 
+import io
 import json
+import re
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -100,6 +103,71 @@ def test_only_configuration_and_argument_errors_exit_2(tmp_path, monkeypatch):
     monkeypatch.setattr(runner, "run_to_file", numerical_bug)
     with pytest.raises(ValueError, match="math domain"):  # a bug shows its traceback, not exit 2
         cli.main(["run", str(cfg), "-o", str(tmp_path / "o.nc")])
+
+
+def test_a_run_off_a_terminal_writes_progress_lines(monkeypatch, capsys):
+    """stderr captured (not a terminal, as in a study job's log): lines of revolution done/total,
+    particle-steps/s and the time left, here every 0.1 revolution (the minute rule set to 0 s)."""
+    from bandsim import runner
+
+    monkeypatch.setattr(runner, "PROGRESS_EVERY_REV", 0.1)
+    monkeypatch.setattr(runner, "PROGRESS_EVERY_S", 0.0)
+    bandsim.simulate(dict(TINY, seed=5))
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("bandsim: revolution")]
+    assert [ln.split(",")[0] for ln in lines] == ["bandsim: revolution 0.1/0.2", "bandsim: revolution 0.2/0.2"]
+    assert float(re.search(r", (\S+) particle-steps/s, ETA ", lines[0]).group(1)) > 0
+    assert lines[-1].endswith("ETA 0 s")
+
+
+def test_progress_lines_every_revolution_or_minute_whichever_is_rarer(capsys):
+    from bandsim import runner
+
+    cfg = RunConfig.from_dict(dict(TINY, revolutions=3.0, sample_every_rev=0.5))
+    now, system = [0.0], SimpleNamespace(steps=0, radius=np.zeros(1000))
+    hook = runner.ProgressLines(cfg, system, total_steps=3000, clock=lambda: now[0])  # 1000 steps a revolution
+
+    def at(steps, seconds):
+        system.steps, now[0] = steps, seconds
+        hook.after_chunk(system, None, 3000)
+        return capsys.readouterr().err
+
+    assert at(1000, 30.0) == ""  # a revolution in 30 s: the minute is rarer
+    assert at(1200, 61.0) == "bandsim: revolution 1.2/3.0, 1.97e+04 particle-steps/s, ETA 1.5 min\n"
+    assert at(1500, 400.0) == ""  # minutes later, but not a revolution since the last line
+    assert at(2200, 430.0) == "bandsim: revolution 2.2/3.0, 5.12e+03 particle-steps/s, ETA 2.6 min\n"
+
+
+def test_a_terminal_gets_the_bar(monkeypatch):
+    from bandsim import runner
+    from bandsim.recorder import Recorder
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr(sys, "stderr", Terminal())
+    cfg = RunConfig.from_dict(TINY)
+    system = SimpleNamespace(steps=0, radius=np.zeros(10))
+    recorder = Recorder(cfg)
+    hooks = runner.progress_hooks(cfg, system, recorder, 100, None)
+    assert [type(h) for h in hooks] == [runner.ProgressBar]
+    hooks[0].close()
+    assert runner.progress_hooks(cfg, system, recorder, 100, False) == []
+
+
+def test_the_advice_on_a_stop_follows_its_cause_not_its_message():
+    from bandsim.runner import RunStopped, describe_stop
+    from bandsim.system import SimulationError
+
+    partial = xr.Dataset(coords={"rotation": ("time", [0.0, 0.05])})
+    message = "step 9: grain 3: a non-finite (NaN) position (max_overlap = 0.3 played no part)"
+    for cause, advice in ((SimulationError.Cause.OVERLAP, "raise max_overlap"),
+                          (SimulationError.Cause.NON_FINITE, "lower dt")):
+        stop = RunStopped(SimulationError(message, cause), partial, worst_overlap=0.35, bound=0.3)
+        stop.partial_path = "out.partial.nc"
+        assert stop.cause is cause and advice in describe_stop(stop)
+    assert "max_overlap: 0.44" in describe_stop(RunStopped(SimulationError(message, SimulationError.Cause.OVERLAP),
+                                                           partial, worst_overlap=0.35, bound=0.3))
 
 
 def test_same_seed_same_threads_same_bits():

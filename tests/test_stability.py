@@ -13,30 +13,33 @@ from bandsim.system import SimulationError, System
 
 def _one_grain(pos, vel, **kw):
     cfg = RunConfig()
-    return System.from_config(cfg, np.array([pos]), [cfg.r_small], [SPECIES_SMALL],
-                              drum_radius=0.05, drum_length=0.05, vel=np.array([vel]), **kw)
+    return System(cfg, np.array([pos]), [cfg.r_small], [SPECIES_SMALL],
+                  drum_radius=0.05, drum_length=0.05, vel=np.array([vel]), **kw)
 
 
 def test_nan_stops_the_run_naming_grain_and_step():
     s = _one_grain([0.0, 0.0, 0.02], [0.0, 0.0, 0.0])
     s.run(10)
     s.vel[0, 1] = np.nan
-    with pytest.raises(SimulationError, match=r"step 1\d.*grain 0.*NaN"):
+    with pytest.raises(SimulationError, match=r"step 1\d.*grain 0.*NaN") as err:
         s.run(10)
+    assert err.value.cause is SimulationError.Cause.NON_FINITE
 
 
 def test_grain_leaving_the_drum_stops_the_run():
     # 500 m/s crosses the end cap within one step: no contact can stop it
     s = _one_grain([0.0, 0.0, 0.045], [0.0, 0.0, 500.0], gravity=(0.0, 0.0, 0.0))
-    with pytest.raises(SimulationError, match=r"step 1,.*grain 0.*left the drum"):
+    with pytest.raises(SimulationError, match=r"step 1,.*grain 0.*left the drum") as err:
         s.run(5)
+    assert err.value.cause is SimulationError.Cause.ESCAPED
 
 
 def test_overlap_beyond_bound_stops_the_run():
     # 3 m/s onto the cylinder wall overlaps by ~45 % of R_S, beyond max_overlap = 0.3
     s = _one_grain([0.0, -0.05 + 0.0025, 0.02], [0.0, -3.0, 0.0], gravity=(0.0, 0.0, 0.0), max_overlap=0.3)
-    with pytest.raises(SimulationError, match=r"grain 0 .*overlap beyond max_overlap = 0.3"):
+    with pytest.raises(SimulationError, match=r"grain 0 .*overlap beyond max_overlap = 0.3") as err:
         s.run(200)
+    assert err.value.cause is SimulationError.Cause.OVERLAP
     assert 0.3 < s.block_max_overlap.max() < 0.4
 
 

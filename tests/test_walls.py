@@ -18,8 +18,8 @@ def _on_cap(cfg, vel=(0.0, 0.0, 0.0), x=0.05):
     r = cfg.r_small
     k = cfg.pair_table()["SW"]["k"]
     z0 = r - cfg.mass_small * G / k  # the static overlap
-    return System.from_config(cfg, np.array([[x, 0.0, z0]]), [r], [SPECIES_SMALL], drum_radius=0.2,
-                              drum_length=0.2, gravity=(0.0, 0.0, -G), vel=np.array([vel]))
+    return System(cfg, np.array([[x, 0.0, z0]]), [r], [SPECIES_SMALL], drum_radius=0.2,
+                  drum_length=0.2, gravity=(0.0, 0.0, -G), vel=np.array([vel]))
 
 
 def _deceleration(cfg, v0=0.3, t=0.05):
@@ -72,8 +72,8 @@ def test_explicit_law_rolls_like_the_implicit_one_when_resolved(theta):
     r = cfg.r_small
     k = cfg.pair_table()["SW"]["k"]
     z0 = r - cfg.mass_small * G * math.cos(th) / k
-    s = System.from_config(cfg, np.array([[0.05, 0.0, z0]]), [r], [SPECIES_SMALL], drum_radius=0.2,
-                           drum_length=0.2, gravity=(G * math.sin(th), 0.0, -G * math.cos(th)))
+    s = System(cfg, np.array([[0.05, 0.0, z0]]), [r], [SPECIES_SMALL], drum_radius=0.2,
+               drum_length=0.2, gravity=(G * math.sin(th), 0.0, -G * math.cos(th)))
     s.run(int(0.004 / s.dt))
     v1, t1 = s.vel[0, 0], s.time
     s.run(int(0.008 / s.dt))
@@ -92,8 +92,8 @@ def test_explicit_law_chatters_at_the_papers_time_step():
         r = cfg.r_small
         k = cfg.pair_table()["SW"]["k"]
         z0 = r - cfg.mass_small * G * math.cos(th) / k
-        s = System.from_config(cfg, np.array([[0.05, 0.0, z0]]), [r], [SPECIES_SMALL], drum_radius=0.2,
-                               drum_length=0.2, gravity=(G * math.sin(th), 0.0, -G * math.cos(th)))
+        s = System(cfg, np.array([[0.05, 0.0, z0]]), [r], [SPECIES_SMALL], drum_radius=0.2,
+                   drum_length=0.2, gravity=(G * math.sin(th), 0.0, -G * math.cos(th)))
         s.run(500)
         slip = []
         for _ in range(400):

@@ -198,8 +198,8 @@ def start_check(bed: dict, cfg, workdir, dt: float = 1e-7, steps: int = 1000) ->
     from bandsim.system import System
 
     cfg = cfg.replace(dt_fraction=cfg.collision_time / dt, threads=1)
-    system = System.from_config(cfg, bed["pos"], bed["radius"], bed["species"],
-                                vel=bed["vel"], omega=bed["omega"])
+    system = System(cfg, bed["pos"], bed["radius"], bed["species"],
+                    vel=bed["vel"], omega=bed["omega"])
     system.omega_drum = cfg.omega_drum
     system.run(steps)
     dv_b = system.by_id(system.vel) - bed["vel"]

@@ -1,4 +1,4 @@
-"""Peer benchmark (issue 9): bandsim and LAMMPS on the same settled drum, one after the other.
+"""Peer benchmark: bandsim and LAMMPS on the same settled drum, one after the other.
 
     python benchmarks/lammps/peer_benchmark.py [--grains 13000] [--steps 2000] [--warmup 200]
         [--cores 1 2] [--dt-fractions 30 10] [--json results/lammps/peer_benchmark.json]
@@ -69,8 +69,8 @@ def bandsim_point_main(args) -> int:
 
     bed, cfg_dict, _ = lmpdrum.load_bed(args.bed)
     cfg = RunConfig.from_dict(cfg_dict).replace(threads=args.threads, dt_fraction=args.dt_fraction)
-    system = System.from_config(cfg, bed["pos"], bed["radius"], bed["species"],
-                                vel=bed["vel"], omega=bed["omega"])
+    system = System(cfg, bed["pos"], bed["radius"], bed["species"],
+                    vel=bed["vel"], omega=bed["omega"])
     system.omega_drum = cfg.omega_drum
     system.run(args.warmup)
     t0 = time.perf_counter()

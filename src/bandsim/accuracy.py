@@ -169,16 +169,19 @@ def drum_run(setting: Setting, seed: int, base: dict) -> dict:
 METRICS = ("surface_angle_deg", "radial_segregation", "delta_seg_mean")
 
 
-def _mean_ci(values) -> tuple[float, float]:
-    """Mean and half-width of its 95 % confidence interval (Student t)."""
+def mean_ci(values, level: float = 0.95) -> tuple[int, float, float]:
+    """(n, mean, half-width of the Student-t confidence interval) of the finite ``values``: the
+    interval of a mean over seeds. The half-width is NaN for fewer than 2 values, the mean too
+    for none."""
     from scipy import stats
 
     v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
-    if len(v) == 0:
-        return math.nan, math.nan
-    if len(v) == 1:
-        return float(v[0]), math.nan
-    return float(v.mean()), float(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
+    if v.size == 0:
+        return 0, math.nan, math.nan
+    if v.size == 1:
+        return 1, float(v[0]), math.nan
+    return v.size, float(v.mean()), float(stats.t.ppf(0.5 + level / 2, v.size - 1) * v.std(ddof=1)
+                                          / math.sqrt(v.size))
 
 
 def summarize(drum: pd.DataFrame, contact: pd.DataFrame, reference: str) -> pd.DataFrame:
@@ -196,8 +199,8 @@ def summarize(drum: pd.DataFrame, contact: pd.DataFrame, reference: str) -> pd.D
                    wall_s_per_rev=good.wall_s_per_rev.mean() if len(good) else math.nan,
                    particle_steps_per_s=good.particle_steps_per_s.mean() if len(good) else math.nan)
         for m in METRICS:
-            mean, ci = _mean_ci(good[m]) if len(good) else (math.nan, math.nan)
-            rmean, rci = _mean_ci(ref[m])
+            _, mean, ci = mean_ci(good[m])
+            _, rmean, rci = mean_ci(ref[m])
             row[f"{m}"] = mean
             row[f"{m}_ci95"] = ci
             row[f"{m}_diff"] = mean - rmean

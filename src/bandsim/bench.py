@@ -12,7 +12,8 @@ import numba
 import numpy as np
 
 from .params import RunConfig
-from .runner import Recorder, prepare, steps_per_sample
+from .recorder import Recorder, steps_per_sample
+from .runner import prepare
 
 
 def drum_length_for(n_grains: int, base: RunConfig) -> float:

@@ -118,17 +118,11 @@ def state_of(ck: dict) -> dict:
 
 
 def restore(cfg, ck: dict):
-    """A System of ``cfg`` continuing from a loaded checkpoint (System.from_state where the engine
-    has it, else from_config on the state's positions, then load_state)."""
+    """A System of ``cfg`` continuing from a loaded checkpoint (System.from_state)."""
     from .system import System
 
-    state = state_of(ck)
     try:
-        if hasattr(System, "from_state"):
-            return System.from_state(cfg, state)
-        system = System.from_config(cfg, state["pos"], state["radius"], state["species"])
-        system.load_state(state)
-        return system
+        return System.from_state(cfg, state_of(ck))
     except (KeyError, ValueError) as exc:
         raise CheckpointError(f"checkpoint {ck.get('path', '')} does not fit this engine's state "
                               f"({exc}); run with --fresh to start over") from None

@@ -15,7 +15,7 @@ import json
 import sys
 
 # The engine is imported inside each command, so that `bandsim --help` and `bandsim analyze`
-# start without Numba. Exit statuses: bandsim.runner.exit_status.
+# start without Numba. Exit statuses: bandsim.command.exit_status.
 
 
 def _print_json(obj) -> None:
@@ -23,8 +23,10 @@ def _print_json(obj) -> None:
 
 
 def cmd_run(args) -> int:
+    from .command import StopOnSignal
     from .params import RunConfig
-    from .runner import StopOnSignal, run_to_file, slurm_threads
+    from .runner import run_to_file
+    from .threads import slurm_threads
 
     cfg = RunConfig.from_yaml(args.config)
     threads = args.threads if args.threads is not None else slurm_threads()
@@ -41,9 +43,7 @@ def cmd_run(args) -> int:
 
 def cmd_collide(args) -> int:
     from .collide import collide
-    from .params import RunConfig
-
-    from .runner import ArgumentError
+    from .params import ArgumentError, RunConfig
 
     cfg = RunConfig.from_yaml(args.config) if args.config else RunConfig()
     try:
@@ -69,7 +69,7 @@ def cmd_bench(args) -> int:
     else:
         extra = {} if args.dt_fraction is None else {"dt_fraction": args.dt_fraction}
         cfg = bench_config(args.grains, threads=args.threads or 1, **extra)
-    from .runner import check_threads
+    from .threads import check_threads
 
     check_threads(cfg.threads)
     if args.profile:
@@ -106,7 +106,7 @@ def cmd_params(args) -> int:
 def _input_errors(fn, *a, **kw):
     """Run an analysis call; an unreadable run file or a bad window is input (exit 2)."""
     from .analysis import RunFileError
-    from .runner import ArgumentError
+    from .params import ArgumentError
 
     try:
         return fn(*a, **kw)
@@ -220,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .runner import exit_status
+    from .command import exit_status
 
     args = build_parser().parse_args(argv)
     try:

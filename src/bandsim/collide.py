@@ -62,9 +62,9 @@ def collide(pair: str = "SS", speed: float = 0.5, angle_deg: float = 0.0, spin: 
         omg = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
         radius, species = [ri, rj], [_SPECIES[pair[0]], _SPECIES[pair[1]]]
 
-    system = System.from_config(cfg, np.array(pos), radius, species, drum_radius=SCENE_RADIUS,
-                                drum_length=SCENE_LENGTH, gravity=(0.0, 0.0, 0.0), threads=1,
-                                max_overlap=0.99, vel=np.array(vel), omega=np.array(omg))
+    system = System(cfg, np.array(pos), radius, species, drum_radius=SCENE_RADIUS,
+                    drum_length=SCENE_LENGTH, gravity=(0.0, 0.0, 0.0), threads=1,
+                    max_overlap=0.99, vel=np.array(vel), omega=np.array(omg))
 
     def overlap():
         p = system.by_id(system.pos)

@@ -1,17 +1,17 @@
-"""A whole run: fill, settle, rotate, sample, write. Composes params, fill, system, observe, store.
+"""A whole run: fill, settle, rotate, sample, write. Composes params, fill, system, recorder, store.
 
 ``simulate(config)`` returns the run's Dataset (docs/schema.md); ``run_to_file(config, out)`` is
 what `bandsim run` and the study's simulate rule both call: it writes the file atomically,
 resumes from a checkpoint, and when the engine stops the run (SimulationError) keeps what was
 computed (OUT.partial.nc, complete = 0, beside the output; the last periodic checkpoint stays) and
-says how to go on. The rotation loop (``rotate``) only steps and samples; progress bar,
-checkpoints and stop requests are hooks called after each chunk of steps.
+says how to go on. The rotation loop (``rotate``) only steps and samples (the Recorder, in
+bandsim.recorder); progress (a bar or log lines), checkpoints and stop requests are hooks called
+after each chunk of steps. Exit statuses and signals belong to the commands (bandsim.command).
 """
 
 from __future__ import annotations
 
 import math
-import os
 import sys
 import time as _time
 from pathlib import Path
@@ -20,11 +20,11 @@ import numpy as np
 import xarray as xr
 
 from .fill import pour
-from .observe import axial_counts, cap_gap_counts, radial_segregation, slice_radial_means, surface_angle
-from .params import RunConfig
-from .provenance import engine_digest
-from .store import make_dataset, write_netcdf
+from .params import ArgumentError, RunConfig
+from .recorder import Recorder, n_sampling_intervals, steps_per_sample
+from .store import write_netcdf
 from .system import SimulationError, System
+from .threads import check_threads
 
 CHUNK_STEPS = 500  # steps between hook calls (stop requests are polled this often)
 
@@ -33,22 +33,24 @@ class Interrupted(RuntimeError):
     """The run was asked to stop (SIGTERM/SIGINT) and wrote a checkpoint to resume from."""
 
 
-class ArgumentError(ValueError):
-    """A bad argument to a run (not a parameter): an output name, a thread count; exit status 2."""
-
-
 class RunStopped(SimulationError):
-    """The engine stopped the rotating run. ``partial`` is the Dataset of the samples up to the stop
+    """The engine stopped the rotating run. ``cause`` is the engine's (SimulationError.Cause),
+    ``engine_message`` its message; ``partial`` is the Dataset of the samples up to the stop
     (complete = 0); ``checkpoint`` (path or None) and ``checkpoint_revolution`` the last checkpoint,
-    from which the same command resumes once the cause is relaxed; ``cause`` the engine's message."""
+    from which the same command resumes once the cause is relaxed."""
 
-    def __init__(self, cause: str, partial: xr.Dataset, checkpoint=None, checkpoint_revolution=None,
-                 overlap: bool = False, worst_overlap: float = 0.0, bound: float = 0.0):
-        super().__init__(cause)
-        self.cause, self.partial = cause, partial
+    def __init__(self, stop: SimulationError, partial: xr.Dataset, checkpoint=None, checkpoint_revolution=None,
+                 worst_overlap: float = 0.0, bound: float = 0.0):
+        super().__init__(str(stop), stop.cause)
+        self.engine_message, self.partial = str(stop), partial
         self.checkpoint, self.checkpoint_revolution = checkpoint, checkpoint_revolution
-        self.overlap, self.worst_overlap, self.bound = overlap, worst_overlap, bound
+        self.worst_overlap, self.bound = worst_overlap, bound
         self.partial_path = None
+
+    @property
+    def overlap(self) -> bool:
+        """Whether the stop was an overlap beyond max_overlap (a bound that changes no result bit)."""
+        return self.cause is SimulationError.Cause.OVERLAP
 
     @property
     def stopped_at_revolution(self) -> float:
@@ -60,108 +62,20 @@ class RunStopped(SimulationError):
         return value if value < 1.0 else None
 
 
-# Exit statuses of a run (the `bandsim run` command and the study's simulate jobs).
-EXIT_INPUT = 2
-EXIT_UNPHYSICAL = 3
-EXIT_FILL = 4
-EXIT_CHECKPOINT = 5
-EXIT_INTERRUPTED = 75  # EX_TEMPFAIL: run again to resume
-
-
-def exit_status(exc: BaseException) -> tuple[int | None, str]:
-    """(exit status, message) of a run that raised ``exc``; (None, "") for an error that is a bug
-    (it should end with its traceback). Only configuration and argument errors are status 2."""
-    from .checkpoint import CheckpointError
-    from .fill import FillError
-    from .params import ConfigError
-
-    if isinstance(exc, (ConfigError, ArgumentError)):
-        return EXIT_INPUT, f"error: {exc}"
-    if isinstance(exc, FileNotFoundError):  # a path argument that does not exist
-        return EXIT_INPUT, f"error: {exc.strerror or exc}: {exc.filename}"
-    if isinstance(exc, RunStopped):
-        return EXIT_UNPHYSICAL, f"error: simulation stopped: {exc}"
-    if isinstance(exc, SimulationError):
-        return EXIT_UNPHYSICAL, (f"error: simulation stopped while the bed settled: {exc}; no output was "
-                                 "written (nothing was computed beyond the fill)")
-    if isinstance(exc, FillError):
-        return EXIT_FILL, f"error: filling failed: {exc}; no output was written"
-    if isinstance(exc, CheckpointError):
-        return EXIT_CHECKPOINT, f"error: {exc}; no output was written"
-    if isinstance(exc, Interrupted):
-        return EXIT_INTERRUPTED, str(exc)
-    return None, ""
-
-
-class StopOnSignal:
-    """``with StopOnSignal() as stop:`` turns SIGTERM / SIGINT into a polite request: ``stop()``
-    returns the reason, the run checkpoints and raises Interrupted (exit 75)."""
-
-    def __init__(self):
-        self.reason = None
-        self._old = {}
-
-    def __call__(self):
-        return self.reason
-
-    def _handler(self, signum, frame):
-        import signal
-
-        self.reason = f"interrupted by {signal.Signals(signum).name}"
-
-    def __enter__(self):
-        import signal
-
-        self._old = {s: signal.signal(s, self._handler) for s in (signal.SIGTERM, signal.SIGINT)}
-        return self
-
-    def __exit__(self, *exc):
-        import signal
-
-        for s, h in self._old.items():
-            signal.signal(s, h)
-        return False
-
-
 def as_config(config) -> RunConfig:
     if isinstance(config, RunConfig):
         return config
     return RunConfig.from_dict(config)
 
 
-def slurm_threads() -> int | None:
-    """Inside a SLURM job the thread count follows the job's CPU allocation (SLURM_CPUS_PER_TASK)."""
-    value = os.environ.get("SLURM_CPUS_PER_TASK")
-    if not value:
-        return None
-    try:
-        return max(1, int(value))
-    except ValueError:
-        raise ArgumentError(f"SLURM_CPUS_PER_TASK = {value!r} is not an integer") from None
-
-
-def check_threads(threads: int) -> None:
-    """ArgumentError when more threads are asked than Numba can use on this machine."""
-    import numba
-
-    available = numba.config.NUMBA_NUM_THREADS
-    if not 1 <= int(threads) <= available:
-        raise ArgumentError(f"threads = {threads} is not available on this machine; allowed: 1 to "
-                            f"{available} (NUMBA_NUM_THREADS)")
-
-
 def prepare(cfg: RunConfig, progress=None) -> System:
     """A settled bed in the resting drum, ready to rotate."""
     rng = np.random.default_rng(cfg.seed)
-    system = pour(cfg, rng, lambda pos, radius, species: System.from_config(cfg, pos, radius, species),
+    system = pour(cfg, rng, lambda pos, radius, species: System(cfg, pos, radius, species),
                   progress=progress)
     system.time = 0.0  # time counts from the start of rotation
     system.steps = 0
     return system
-
-
-def steps_per_sample(cfg: RunConfig) -> int:
-    return max(1, int(round(cfg.sample_every_rev / cfg.rotation_rate / cfg.dt)))
 
 
 def steps_per_checkpoint(cfg: RunConfig) -> int | None:
@@ -171,96 +85,6 @@ def steps_per_checkpoint(cfg: RunConfig) -> int | None:
     if cfg.checkpoint_every_rev is None:
         return None
     return steps_per_sample(cfg) * max(1, int(round(cfg.checkpoint_every_rev / cfg.sample_every_rev)))
-
-
-def n_samples(cfg: RunConfig) -> int:
-    """Sampling intervals in the run (the samples are one more: the first at rotation start)."""
-    return int(math.floor(cfg.revolutions / cfg.sample_every_rev + 1e-9))
-
-
-# ---- the samples of a run -----------------------------------------------------------------------
-class Recorder:
-    """Samples (every sample_every_rev) and snapshots (at snapshot_revolutions) of one run: taken
-    from a System, kept through checkpoints (to_extra/from_extra), assembled into the Dataset."""
-
-    FIELDS = ("time", "rotation", "cs", "cl", "r_mean_s", "r_mean_l", "cap_cs", "cap_cl",
-              "kinetic_energy", "radial_segregation", "surface_angle")
-
-    def __init__(self, cfg: RunConfig):
-        self.cfg = cfg
-        self.edges = cfg.slice_edges()
-        self.gap_edges = cfg.cap_gap_edges()
-        self.per_sample = steps_per_sample(cfg)
-        self.rows = {k: [] for k in self.FIELDS}
-        # sample index of each snapshot: the sample nearest the requested revolution
-        rev_per_sample = self.per_sample * cfg.dt * cfg.rotation_rate
-        wanted = [min(n_samples(cfg), int(round(r / rev_per_sample))) for r in cfg.snapshot_revolutions or ()]
-        self.snapshot_at = sorted(set(wanted))
-        self.snapshots = {"index": [], "time": [], "rotation": [], "position": []}
-
-    @property
-    def n(self) -> int:
-        return len(self.rows["time"])
-
-    def sample(self, system: System) -> None:
-        cfg, pos, species, radius = self.cfg, system.pos, system.species, system.radius
-        cs, cl = axial_counts(pos[:, 2], species, self.edges)
-        rs, rl = slice_radial_means(pos, species, self.edges)
-        ccs, ccl = cap_gap_counts(pos[:, 2], radius, species, cfg.drum_length, self.gap_edges)
-        index = self.n
-        row = dict(time=system.time, rotation=system.time * cfg.rotation_rate, cs=cs, cl=cl,
-                   r_mean_s=rs, r_mean_l=rl, cap_cs=ccs, cap_cl=ccl,
-                   kinetic_energy=system.kinetic_energy(),
-                   radial_segregation=radial_segregation(pos, species),
-                   surface_angle=surface_angle(pos, radius, 2.0 * cfg.R_L))
-        for k, v in row.items():
-            self.rows[k].append(v)
-        if index in self.snapshot_at:
-            self.snapshots["index"].append(index)
-            self.snapshots["time"].append(system.time)
-            self.snapshots["rotation"].append(row["rotation"])
-            self.snapshots["position"].append(system.by_id(pos).astype(np.float32))
-
-    def to_extra(self) -> dict:
-        """Arrays for a checkpoint (checkpoint.save's ``extra``)."""
-        out = {f"sample_{k}": np.array(v) for k, v in self.rows.items()}
-        pos = self.snapshots["position"]
-        out.update(snapshot_index=np.array(self.snapshots["index"], dtype=np.int64),
-                   snapshot_time=np.array(self.snapshots["time"], dtype=np.float64),
-                   snapshot_rotation=np.array(self.snapshots["rotation"], dtype=np.float64),
-                   snapshot_position=np.array(pos, dtype=np.float32) if pos else np.zeros((0, 0, 3), np.float32))
-        return out
-
-    @classmethod
-    def from_extra(cls, cfg: RunConfig, ck: dict) -> "Recorder":
-        from .checkpoint import CheckpointError
-
-        rec = cls(cfg)
-        missing = [k for k in rec.FIELDS if f"extra_sample_{k}" not in ck] + \
-                  [k for k in ("index", "time", "rotation", "position") if f"extra_snapshot_{k}" not in ck]
-        if missing:
-            raise CheckpointError(f"the checkpoint {ck.get('path', '')} was written by an older bandsim "
-                                  f"(it lacks {', '.join(missing)}); run with --fresh to start over")
-        for k in rec.FIELDS:
-            rec.rows[k] = list(ck[f"extra_sample_{k}"])
-        for k in ("index", "time", "rotation", "position"):
-            rec.snapshots[k] = list(ck[f"extra_snapshot_{k}"])
-        return rec
-
-    def dataset(self, system: System, extra_attrs: dict, complete: bool = True,
-                stop_reason: str = "") -> xr.Dataset:
-        cfg = self.cfg
-        samples = {k: np.array(v) for k, v in self.rows.items()}
-        snaps = None
-        if cfg.snapshot_revolutions is not None:
-            pos = self.snapshots["position"]
-            snaps = dict(time=np.array(self.snapshots["time"]), rotation=np.array(self.snapshots["rotation"]),
-                         position=np.array(pos) if pos else np.zeros((0, len(system.radius), 3), np.float32),
-                         species=system.by_id(system.species), radius=system.by_id(system.radius))
-        return make_dataset(samples, 0.5 * (self.edges[1:] + self.edges[:-1]),
-                            0.5 * (self.gap_edges[1:] + self.gap_edges[:-1]), cfg.resolved(), extra_attrs,
-                            snapshots=snaps, complete=complete, stop_reason=stop_reason,
-                            engine_digest=engine_digest(), z_edges=self.edges)
 
 
 # ---- hooks around the loop -----------------------------------------------------------------------
@@ -278,15 +102,14 @@ class Hook:
 
 
 class ProgressBar(Hook):
-    """A tqdm bar in revolutions (only when asked, or when stderr is a terminal)."""
+    """A tqdm bar in revolutions, for a terminal."""
 
-    def __init__(self, cfg: RunConfig, recorder: Recorder, show: bool | None):
+    def __init__(self, cfg: RunConfig, recorder: Recorder):
         from tqdm.auto import tqdm
 
         self.cfg, self.seen = cfg, recorder.n
-        quiet = (not sys.stderr.isatty()) if show is None else (not show)
-        self.bar = tqdm(total=round(n_samples(cfg) * cfg.sample_every_rev, 6), unit="rev", disable=quiet,
-                        initial=round((recorder.n - 1) * cfg.sample_every_rev, 6), desc="rotating",
+        self.bar = tqdm(total=round(n_sampling_intervals(cfg) * cfg.sample_every_rev, 6), unit="rev",
+                        initial=round(max(0, recorder.n - 1) * cfg.sample_every_rev, 6), desc="rotating",
                         bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} rev [{elapsed}<{remaining}]{postfix}")
 
     def after_chunk(self, system, recorder, total_steps):
@@ -297,6 +120,56 @@ class ProgressBar(Hook):
 
     def close(self):
         self.bar.close()
+
+
+# A log (stderr not a terminal) gets a progress line every PROGRESS_EVERY_REV revolutions or every
+# PROGRESS_EVERY_S seconds, whichever is rarer: a line a minute at most, and none that says nothing new.
+PROGRESS_EVERY_REV = 1.0
+PROGRESS_EVERY_S = 60.0
+
+
+class ProgressLines(Hook):
+    """Progress lines on stderr for a log file: revolution done/total, particle-steps/s of this
+    process, and the time left at that rate. ``clock``: wall time in seconds."""
+
+    def __init__(self, cfg: RunConfig, system: System, total_steps: int, clock=_time.perf_counter):
+        self.total_rev = n_sampling_intervals(cfg) * cfg.sample_every_rev
+        self.total_steps, self.n_grains, self.clock = total_steps, len(system.radius), clock
+        self.steps0, self.t0 = system.steps, clock()
+        self.last_rev, self.last_t = self.revolution(system.steps), self.t0
+
+    def revolution(self, steps: int) -> float:
+        """Revolutions done, as the samples count them (the last sample is at total_rev)."""
+        return self.total_rev * steps / self.total_steps if self.total_steps else self.total_rev
+
+    def after_chunk(self, system, recorder, total_steps):
+        now, rev = self.clock(), self.revolution(system.steps)
+        if rev < self.last_rev + PROGRESS_EVERY_REV - 1e-9 or now - self.last_t < PROGRESS_EVERY_S:
+            return
+        rate = self.n_grains * (system.steps - self.steps0) / (now - self.t0)  # particle-steps/s
+        left = self.n_grains * (self.total_steps - system.steps) / rate if rate > 0 else float("inf")
+        print(f"bandsim: revolution {rev:.1f}/{self.total_rev:.1f}, {rate:.3g} particle-steps/s, "
+              f"ETA {_duration(left)}", file=sys.stderr, flush=True)
+        self.last_rev, self.last_t = rev, now
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "unknown"
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    return f"{seconds / 60:.1f} min" if seconds < 5400 else f"{seconds / 3600:.1f} h"
+
+
+def progress_hooks(cfg: RunConfig, system: System, recorder: Recorder, total_steps: int,
+                   show: bool | None) -> list[Hook]:
+    """What the user sees of the rotation: ``show`` True a tqdm bar, False nothing; None (the
+    default) a bar on a terminal, progress lines (ProgressLines) in a log."""
+    if show is None:
+        if not sys.stderr.isatty():
+            return [ProgressLines(cfg, system, total_steps)]
+        show = True
+    return [ProgressBar(cfg, recorder)] if show else []
 
 
 class Checkpoints(Hook):
@@ -354,8 +227,9 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
              should_stop=None) -> xr.Dataset:
     """Run one simulation and return its Dataset (docs/schema.md).
 
-    ``config``: a RunConfig or a dict of its keys. ``progress``: show a tqdm bar (default: only
-    when stderr is a terminal). ``checkpoint_dir``: where checkpoints go (every
+    ``config``: a RunConfig or a dict of its keys. ``progress``: True a tqdm bar, False nothing,
+    None (default) a bar when stderr is a terminal and a progress line every revolution or minute,
+    whichever is rarer, when it is not (a log). ``checkpoint_dir``: where checkpoints go (every
     ``checkpoint_every_rev`` revolutions, and on a stop request); a checkpoint found there is
     resumed unless ``fresh``. ``should_stop()``: polled every CHUNK_STEPS steps; when it returns a
     reason, a checkpoint is written and Interrupted raised. When the engine stops the rotating run
@@ -383,8 +257,8 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
         recorder.sample(system)
 
     ckpts = Checkpoints(cfg, checkpoint_dir, should_stop, wall_before, last)
-    bar = ProgressBar(cfg, recorder, progress)
-    total_steps = n_samples(cfg) * recorder.per_sample
+    total_steps = n_sampling_intervals(cfg) * recorder.per_sample
+    shown = progress_hooks(cfg, system, recorder, total_steps, progress)
 
     def attrs():
         rot_wall = ckpts.rotation_wall()
@@ -394,14 +268,15 @@ def simulate(config, progress: bool | None = None, checkpoint_dir=None, fresh: b
                     worst_overlap=system.worst_overlap, impact_speed=cfg.impact_speed, resumed=int(ck is not None))
 
     try:
-        rotate(system, recorder, total_steps, hooks=(bar, ckpts))
+        rotate(system, recorder, total_steps, hooks=(*shown, ckpts))
     except SimulationError as exc:
         partial = recorder.dataset(system, attrs(), complete=False, stop_reason=str(exc))
         path, rev = ckpts.last if ckpts.last else (None, None)
-        raise RunStopped(str(exc), partial, path, rev, overlap="max_overlap" in str(exc),
-                         worst_overlap=system.worst_overlap, bound=cfg.max_overlap) from exc
+        raise RunStopped(exc, partial, path, rev, worst_overlap=system.worst_overlap,
+                         bound=cfg.max_overlap) from exc
     finally:
-        bar.close()
+        for hook in shown:
+            hook.close()
     return recorder.dataset(system, attrs())
 
 
@@ -461,7 +336,7 @@ def run_to_file(config, out, threads: int | None = None, checkpoint_dir=None, fr
 def describe_stop(stop: RunStopped, resume_hint: str = CLI_RESUME_HINT) -> str:
     """The stop, what was kept and how to go on, in one message."""
     n = stop.partial.sizes["time"]
-    text = (f"{stop.cause}. Nothing computed is lost: the {n} samples up to revolution "
+    text = (f"{stop.engine_message}. Nothing computed is lost: the {n} samples up to revolution "
             f"{stop.stopped_at_revolution:.2f} are in {stop.partial_path} (complete = 0)")
     if stop.checkpoint is not None:
         where = f"it resumes from the checkpoint at revolution {stop.checkpoint_revolution:.2f} ({stop.checkpoint})"

@@ -11,9 +11,9 @@ memory at each neighbour-list rebuild; ``grain_id`` keeps their identity. ``pos`
 
 from __future__ import annotations
 
+import enum
 import math
 
-import numba
 import numpy as np
 
 from .kernels import neighbours as _nb
@@ -21,23 +21,29 @@ from .kernels import step as _step
 from .kernels.contact import FRICTION_EXPLICIT, FRICTION_IMPLICIT
 from .kernels.integrate import AT_BUILD, KIN_COLUMNS, MOBILITY, SPIN, VEL, VSTAR, WSTAR
 from .params import MU_CAPS, MU_CYLINDER, SPECIES_LARGE, SPECIES_SMALL, ConfigError, RunConfig
+from .threads import use_threads
 
 FRICTION_LAWS = {"implicit": FRICTION_IMPLICIT, "explicit": FRICTION_EXPLICIT}
 
 
 class SimulationError(RuntimeError):
-    """The run became unphysical (NaN, a grain out of the drum, an overlap beyond the bound)."""
+    """The run became unphysical (NaN, a grain out of the drum, an overlap beyond the bound).
+    ``cause`` says which (a SimulationError.Cause; None where no engine check raised it)."""
+
+    class Cause(enum.Enum):
+        OVERLAP = "an overlap beyond max_overlap"
+        NON_FINITE = "a non-finite position"
+        ESCAPED = "a grain out of the drum"
+        ENGINE_BUG = "a neighbour-list row beyond the next block"
+
+    def __init__(self, message: str, cause: "SimulationError.Cause | None" = None):
+        super().__init__(message)
+        self.cause = cause
 
 
 def set_threads(threads: int) -> None:
-    """Set Numba's thread count, with a clear error when more are asked than Numba can use."""
-    available = numba.config.NUMBA_NUM_THREADS
-    if threads > available:
-        raise ValueError(
-            f"threads = {threads} exceeds the {available} threads Numba can use on this machine "
-            f"(NUMBA_NUM_THREADS); allowed: 1 to {available}"
-        )
-    numba.set_num_threads(threads)
+    """Set Numba's thread count (bandsim.threads.use_threads: checked against this machine)."""
+    use_threads(threads)
 
 
 def contact_tables(cfg: RunConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -138,12 +144,6 @@ class System:
         self.status = np.zeros(5, dtype=np.int64)
         self.sizes = np.zeros(2, dtype=np.int64)
         self._alloc_lists(capacity=8 * n + 64)
-
-    @classmethod
-    def from_config(cls, cfg: RunConfig, pos, radius, species, **overrides) -> "System":
-        """A System with the config's drum, contact law and time step; ``overrides``: drum_radius,
-        drum_length, gravity (vector, m/s^2), skin, max_overlap, threads, vel, omega, blocks."""
-        return cls(cfg, pos, radius, species, **overrides)
 
     @classmethod
     def from_state(cls, cfg: RunConfig, state: dict, **overrides) -> "System":
@@ -310,14 +310,17 @@ class System:
         gid = int(self.grain_id[index]) if index >= 0 else -1
         where = (f"grain {gid} (species {'SL'[self.species[index]]}, position "
                  f"{self.pos[index].round(5).tolist()} m)") if index >= 0 else "a grain"
-        cause = {
-            _step.ERR_OVERLAP: f"an overlap beyond max_overlap = {self.max_overlap} of the smaller radius "
-                               f"(worst {self.block_max_overlap.max():.3f}); the time step is too large or the impact too fast",
-            _step.ERR_NAN: "a non-finite (NaN) position",
-            _step.ERR_ESCAPED: "the grain left the drum",
-            _step.ERR_BLOCKS: "a neighbour-list row reaches beyond the next block (an engine bug: please report)",
+        stop = SimulationError.Cause
+        cause, text = {
+            _step.ERR_OVERLAP: (stop.OVERLAP, f"an overlap beyond max_overlap = {self.max_overlap} of the smaller "
+                                f"radius (worst {self.block_max_overlap.max():.3f}); the time step is too large "
+                                f"or the impact too fast"),
+            _step.ERR_NAN: (stop.NON_FINITE, "a non-finite (NaN) position"),
+            _step.ERR_ESCAPED: (stop.ESCAPED, "the grain left the drum"),
+            _step.ERR_BLOCKS: (stop.ENGINE_BUG, "a neighbour-list row reaches beyond the next block (an engine "
+                                                "bug: please report)"),
         }[code]
-        raise SimulationError(f"step {self.steps}, t = {self.time:.6g} s: {where}: {cause}")
+        raise SimulationError(f"step {self.steps}, t = {self.time:.6g} s: {where}: {text}", cause)
 
     # ---- measurements ------------------------------------------------------------------------
     def kinetic_energy(self, vel=None, omega=None) -> float:

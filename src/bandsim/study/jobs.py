@@ -1,6 +1,6 @@
 """The study's jobs: a run's config.yaml, its simulation (the engine's run_to_file), its log.
 
-Units: SI. Exit statuses are the engine's (bandsim.runner.exit_status): 0 done, 2 bad input,
+Units: SI. Exit statuses are those of `bandsim run` (bandsim.command.exit_status): 0 done, 2 bad input,
 3 stopped by the engine (the samples so far in cs.partial.nc), 4 the bed did not settle,
 5 checkpoint error, 75 interrupted after a checkpoint.
 """
@@ -19,7 +19,9 @@ import yaml
 
 from ..atomic import write_text
 from ..params import RunConfig
-from ..runner import StopOnSignal, exit_status, run_to_file, slurm_threads
+from ..command import StopOnSignal, exit_status
+from ..runner import run_to_file
+from ..threads import slurm_threads
 
 STUDY_RESUME_HINT = ("raise run.max_overlap in the study file (a runtime key: it reruns nothing else) and "
                      "run Snakemake again")
