@@ -1,6 +1,6 @@
 """The bandsim drum in LAMMPS: the input deck, the bed as a data file, running and reading LAMMPS.
 
-Shared by peer_benchmark.py (issue 9), contact_check.py and crosscheck.py (issue 11). bandsim is
+Shared by peer_benchmark.py, contact_check.py and the cross-check (crosscheck*.py). bandsim is
 used only through its public API: RunConfig (pair_table, dt, geometry), runner.prepare (a settled
 bed), System (pos, vel, omega, radius, species, by_id, kinetic_energy), observe and store.
 
@@ -19,7 +19,6 @@ import re
 import shutil
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -156,12 +155,12 @@ def settle_bed(cfg) -> dict[str, np.ndarray]:
 
 def save_bed(path: Path, bed: dict, cfg, **meta) -> Path:
     """The bed as .npz (arrays plus the resolved config as JSON), written atomically."""
+    from bandsim.atomic import writing
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.npz")
-    np.savez(tmp, **bed, config_json=json.dumps(cfg.to_dict(), sort_keys=True),
-             meta_json=json.dumps(meta, sort_keys=True))
-    os.replace(tmp, path)
+    with writing(path) as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, **bed, config_json=json.dumps(cfg.to_dict(), sort_keys=True),
+                 meta_json=json.dumps(meta, sort_keys=True))
     return path
 
 
@@ -205,10 +204,9 @@ def write_data(path: Path, bed: dict, cfg, title: str = "bandsim bed") -> Path:
     vel, om = np.asarray(bed["vel"], float), np.asarray(bed["omega"], float)
     for k in order:
         lines.append(f"{ids[k]} " + " ".join(_num(v) for v in (*vel[k], *om[k])))
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, path)
-    return path
+    from bandsim.atomic import write_text
+
+    return write_text(path, "\n".join(lines) + "\n")
 
 
 # ---- running ---------------------------------------------------------------------------------
@@ -329,13 +327,9 @@ def busy_cores(window: float = 1.0) -> float:
 
 def atomic_json(path: Path, obj) -> Path:
     """Write JSON atomically (temporary file beside the target, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        json.dump(obj, fh, indent=2, default=_json_default)
-    os.replace(tmp, path)
-    return path
+    from bandsim.atomic import write_text
+
+    return write_text(path, json.dumps(obj, indent=2, default=_json_default))
 
 
 def _json_default(o):

@@ -14,7 +14,10 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import contact_check  # noqa: E402
-import crosscheck  # noqa: E402
+import crosscheck_analysis  # noqa: E402
+import crosscheck_lammps  # noqa: E402
+import crosscheck_plan  # noqa: E402
+import crosscheck_stats  # noqa: E402
 import lmpdrum  # noqa: E402
 from bandsim.params import RunConfig  # noqa: E402
 
@@ -106,7 +109,7 @@ def test_read_dump(tmp_path):
 
 def test_lammps_frame_goes_through_the_engine_recorder():
     """A LAMMPS frame is sampled by bandsim's own Recorder: the same counts as for a System."""
-    from bandsim.runner import Recorder
+    from bandsim.recorder import Recorder
 
     cfg = RunConfig(drum_length=0.05, n_grains=100, revolutions=0.2, sample_every_rev=0.1)
     rng = np.random.default_rng(1)
@@ -115,26 +118,44 @@ def test_lammps_frame_goes_through_the_engine_recorder():
     pos = np.column_stack([rng.uniform(-0.03, 0.03, 100), rng.uniform(-0.03, 0.0, 100),
                            rng.uniform(r, cfg.drum_length - r)])
     rec = Recorder(cfg)
-    rec.sample(crosscheck.Frame(0.0, pos, r, sp, 1.5))
+    rec.sample(crosscheck_lammps.Frame(0.0, pos, r, sp, 1.5))
     assert rec.rows["cs"][0].sum() == (sp == 0).sum() and rec.rows["cl"][0].sum() == (sp == 1).sum()
     assert rec.rows["kinetic_energy"][0] == 1.5 and rec.rows["time"][0] == 0.0
 
 
 def test_mean_ci_and_welch():
-    n, mean, half = crosscheck.mean_ci([1.0, 2.0, 3.0])
+    n, mean, half = crosscheck_stats.mean_ci([1.0, 2.0, 3.0])
     assert n == 3 and mean == 2.0 and math.isclose(half, 4.302652729911275 / math.sqrt(3), rel_tol=1e-9)
-    assert math.isnan(crosscheck.mean_ci([1.0])[2])
-    diff, half = crosscheck.welch_ci([1.0, 2.0, 3.0], [1.0, 2.0, 3.0])
-    assert diff == 0.0 and half > 0 and crosscheck._consistent(diff, half) == "yes"
-    diff, half = crosscheck.welch_ci([10.0, 10.1, 9.9], [1.0, 1.1, 0.9])
-    assert crosscheck._consistent(diff, half) == "NO"
+    assert math.isnan(crosscheck_stats.mean_ci([1.0])[2])
+    diff, half = crosscheck_stats.welch_ci([1.0, 2.0, 3.0], [1.0, 2.0, 3.0])
+    assert diff == 0.0 and half > 0 and crosscheck_stats.consistent(diff, half) == "yes"
+    diff, half = crosscheck_stats.welch_ci([10.0, 10.1, 9.9], [1.0, 1.1, 0.9])
+    assert crosscheck_stats.consistent(diff, half) == "NO"
+
+
+def test_delta_seg_series_counts_the_samples_whose_interval_excludes_zero():
+    """comparisons.csv's delta_seg_series row: how many samples (after the first) differ beyond
+    the Welch interval; 0 for two variants with the same runs, all for well-separated ones."""
+    sc = crosscheck_plan.Scene("main", 300, 1.0, ["bandsim", "lammps"])
+    rng = np.random.default_rng(4)
+
+    def runs(offset):
+        return [dict({k: 0.0 for k in crosscheck_analysis.METRICS}, delta_seg=offset + 0.01 * rng.normal(size=11),
+                     cap_profile=np.ones(3)) for _ in range(4)]
+
+    a = runs(0.2)
+    same = {r["metric"]: r for r in crosscheck_analysis.comparison_rows(sc, "bandsim", "lammps", a, a)}
+    assert same["delta_seg_series"]["consistent"] == "0/10 samples differ"
+    apart = {r["metric"]: r for r in crosscheck_analysis.comparison_rows(sc, "bandsim", "lammps", a, runs(0.5))}
+    assert apart["delta_seg_series"]["consistent"] == "10/10 samples differ"
+    assert apart["delta_seg_series"]["diff"] > 0.25
 
 
 def test_resolved_dt_is_below_the_friction_bound():
     cfg = RunConfig()
     m_t = cfg.mass_small / 7.0  # S-S, spin included
-    assert math.isclose(crosscheck.resolved_dt(cfg, 1.0), m_t / cfg.gamma_t)
-    assert crosscheck.resolved_dt(cfg, 0.5) < 2 * m_t / cfg.gamma_t
+    assert math.isclose(crosscheck_plan.resolved_dt(cfg, 1.0), m_t / cfg.gamma_t)
+    assert crosscheck_plan.resolved_dt(cfg, 0.5) < 2 * m_t / cfg.gamma_t
 
 
 @needs_lammps
