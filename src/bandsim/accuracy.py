@@ -52,20 +52,13 @@ def load_config(path) -> dict:
     """Read and check an accuracy settings file (bandsim/schemas/accuracy.schema.yaml, then the
     base drum as a RunConfig and the reference as one of the settings); defaults filled in."""
     from importlib.resources import files
-    from pathlib import Path
 
     import yaml
     from jsonschema import Draft202012Validator
 
-    from .params import ConfigError
+    from .params import ConfigError, read_yaml
 
-    path = Path(path)
-    if not path.is_file():
-        raise AccuracyConfigError(f"accuracy settings file {str(path)!r} does not exist")
-    try:
-        acc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise AccuracyConfigError(f"accuracy settings file {str(path)!r} is not valid YAML: {exc}") from None
+    acc = read_yaml(path, "accuracy settings file", AccuracyConfigError)
     schema = yaml.safe_load((files("bandsim") / "schemas" / "accuracy.schema.yaml").read_text())
     errors = list(Draft202012Validator(schema).iter_errors(acc))
     if errors:

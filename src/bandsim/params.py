@@ -256,15 +256,7 @@ class RunConfig:
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> "RunConfig":
-        import yaml
-
-        path = Path(path)
-        if not path.is_file():
-            raise ConfigError(f"config file {str(path)!r} does not exist")
-        try:
-            data = yaml.safe_load(path.read_text())
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"config file {str(path)!r} is not valid YAML: {exc}") from None
+        data = read_yaml(path, "config file")
         if data is not None and not isinstance(data, dict):
             raise ConfigError(f"config file {str(path)!r} must hold a mapping of keys to values")
         return cls.from_dict(data)
@@ -604,6 +596,20 @@ def spring_dashpot(k: float, gamma: float, m_eff: float) -> dict[str, float]:
         t_c_clipped=t_star + d_star / abs(v_star),
         e_clipped=abs(v_star),
     )
+
+
+def read_yaml(path, what: str, error: type[Exception] = ConfigError):
+    """The parsed YAML file ``path``, or ``error`` naming it (``what``: "config file", say) when
+    it does not exist or is not valid YAML."""
+    import yaml
+
+    path = Path(path)
+    if not path.is_file():
+        raise error(f"{what} {str(path)!r} does not exist")
+    try:
+        return yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise error(f"{what} {str(path)!r} is not valid YAML: {exc}") from None
 
 
 def _plain(value):
