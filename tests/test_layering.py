@@ -1,8 +1,9 @@
 """The module layering of the guide: no file imports a module above it.
 
 params/threads < kernels < system/fill/observe/store/checkpoint/recorder < runner < analysis/plots
-(the schema only) < study/cli/command. The engine (what a run executes) is derived from the imports of bandsim.runner
-(bandsim.provenance.engine_modules), not listed here, so a new engine module is covered at once.
+(the schema only) < study/cli/command. The engine (what a run executes) is derived from the
+imports of bandsim.runner (bandsim.provenance.engine_modules), not listed here, so a new engine
+module is covered at once.
 """
 
 from __future__ import annotations

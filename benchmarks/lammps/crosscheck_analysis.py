@@ -108,8 +108,8 @@ def variant_rows(sc: Scene, v: str, ms: list[dict]) -> dict[str, list[dict]]:
     rotation = _per_sample(ms, "rotation")
     for i, values in enumerate(_per_sample(ms, "delta_seg")):
         n, mean, half = mean_ci(values)
-        rows["delta_seg_series"].append(dict(scene=sc.name, variant=v, sample=i, rotation=float(np.mean(rotation[i])),
-                                             n=n, delta_seg=mean, ci95=half))
+        rows["delta_seg_series"].append(dict(scene=sc.name, variant=v, sample=i,
+                                             rotation=float(np.mean(rotation[i])), n=n, delta_seg=mean, ci95=half))
     for i, values in enumerate(_per_sample(ms, "cap_profile")):
         n, mean, half = mean_ci(values)
         rows["cap_profile"].append(dict(scene=sc.name, variant=v, slice_from_cap=i,

@@ -17,7 +17,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import lmpdrum  # noqa: E402
 from crosscheck_lammps import run_lammps  # noqa: E402
-from crosscheck_plan import VARIANTS, Scene, bed_path, config_attrs, run_path, scene_config, variant_config  # noqa: E402
+from crosscheck_plan import (VARIANTS, Scene, bed_path, config_attrs, run_path, scene_config,  # noqa: E402
+                             variant_config)
 
 ONE_THREAD = {"NUMBA_NUM_THREADS": "1"}  # each run on one core; runs side by side (--jobs)
 

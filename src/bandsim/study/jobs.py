@@ -1,6 +1,6 @@
 """The study's jobs: a run's config.yaml, its simulation (the engine's run_to_file), its log.
 
-Units: SI. Exit statuses are those of `bandsim run` (bandsim.command.exit_status): 0 done, 2 bad input,
+Units: SI. Exit statuses are `bandsim run`'s (bandsim.command.exit_status): 0 done, 2 bad input,
 3 stopped by the engine (the samples so far in cs.partial.nc), 4 the bed did not settle,
 5 checkpoint error, 75 interrupted after a checkpoint.
 """
