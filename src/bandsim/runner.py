@@ -146,7 +146,8 @@ class ProgressLines(Hook):
         now, rev = self.clock(), self.revolution(system.steps)
         if rev < self.last_rev + PROGRESS_EVERY_REV - 1e-9 or now - self.last_t < PROGRESS_EVERY_S:
             return
-        rate = self.n_grains * (system.steps - self.steps0) / (now - self.t0)  # particle-steps/s
+        elapsed = now - self.t0
+        rate = self.n_grains * (system.steps - self.steps0) / elapsed if elapsed > 0 else 0.0  # particle-steps/s
         left = self.n_grains * (self.total_steps - system.steps) / rate if rate > 0 else float("inf")
         print(f"bandsim: revolution {rev:.1f}/{self.total_rev:.1f}, {rate:.3g} particle-steps/s, "
               f"ETA {_duration(left)}", file=sys.stderr, flush=True)
