@@ -52,20 +52,13 @@ def load_config(path) -> dict:
     """Read and check an accuracy settings file (bandsim/schemas/accuracy.schema.yaml, then the
     base drum as a RunConfig and the reference as one of the settings); defaults filled in."""
     from importlib.resources import files
-    from pathlib import Path
 
     import yaml
     from jsonschema import Draft202012Validator
 
-    from .params import ConfigError
+    from .params import ConfigError, read_yaml
 
-    path = Path(path)
-    if not path.is_file():
-        raise AccuracyConfigError(f"accuracy settings file {str(path)!r} does not exist")
-    try:
-        acc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise AccuracyConfigError(f"accuracy settings file {str(path)!r} is not valid YAML: {exc}") from None
+    acc = read_yaml(path, "accuracy settings file", AccuracyConfigError)
     schema = yaml.safe_load((files("bandsim") / "schemas" / "accuracy.schema.yaml").read_text())
     errors = list(Draft202012Validator(schema).iter_errors(acc))
     if errors:
@@ -169,16 +162,19 @@ def drum_run(setting: Setting, seed: int, base: dict) -> dict:
 METRICS = ("surface_angle_deg", "radial_segregation", "delta_seg_mean")
 
 
-def _mean_ci(values) -> tuple[float, float]:
-    """Mean and half-width of its 95 % confidence interval (Student t)."""
+def mean_ci(values, level: float = 0.95) -> tuple[int, float, float]:
+    """(n, mean, half-width of the Student-t confidence interval) of the finite ``values``: the
+    interval of a mean over seeds. The half-width is NaN for fewer than 2 values, the mean too
+    for none."""
     from scipy import stats
 
     v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
-    if len(v) == 0:
-        return math.nan, math.nan
-    if len(v) == 1:
-        return float(v[0]), math.nan
-    return float(v.mean()), float(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
+    if v.size == 0:
+        return 0, math.nan, math.nan
+    if v.size == 1:
+        return 1, float(v[0]), math.nan
+    return v.size, float(v.mean()), float(stats.t.ppf(0.5 + level / 2, v.size - 1) * v.std(ddof=1)
+                                          / math.sqrt(v.size))
 
 
 def summarize(drum: pd.DataFrame, contact: pd.DataFrame, reference: str) -> pd.DataFrame:
@@ -196,8 +192,8 @@ def summarize(drum: pd.DataFrame, contact: pd.DataFrame, reference: str) -> pd.D
                    wall_s_per_rev=good.wall_s_per_rev.mean() if len(good) else math.nan,
                    particle_steps_per_s=good.particle_steps_per_s.mean() if len(good) else math.nan)
         for m in METRICS:
-            mean, ci = _mean_ci(good[m]) if len(good) else (math.nan, math.nan)
-            rmean, rci = _mean_ci(ref[m])
+            _, mean, ci = mean_ci(good[m])
+            _, rmean, rci = mean_ci(ref[m])
             row[f"{m}"] = mean
             row[f"{m}_ci95"] = ci
             row[f"{m}_diff"] = mean - rmean
