@@ -4,6 +4,7 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from bandsim.params import ConfigError, RunConfig, spring_dashpot
@@ -210,18 +211,120 @@ def test_derived_overlap_bound_of_the_papers_drum():
     assert RunConfig.from_dict(c.to_dict()) == c
 
 
-def test_bit_neutral_keys_leave_the_hash_and_threads_follow_the_flag():
-    from bandsim.params import BIT_NEUTRAL, THREADS_BIT_NEUTRAL
+# ---- keys that change no result bit: checked on whole runs --------------------------------------
+# A tiny run (300 grains poured into a 4 cm slice of the paper's drum, then 0.05 revolution in 5
+# sampling intervals; dt = t_c/10, some 3,300 steps in all) checkpointing every 0.02 rev: at
+# samples 2 and 4, into a folder of its own.
+TINY_RUN = dict(n_grains=300, drum_length=0.04, dt_fraction=10, revolutions=0.05, sample_every_rev=0.01,
+                seed=2, checkpoint_every_rev=0.02)
+UNREACHED_BOUND = 0.5  # of the smaller radius: below the derived 0.62, above the run's worst 0.16
 
-    assert {"max_overlap", "checkpoint_every_rev"} <= BIT_NEUTRAL
-    assert ("threads" in BIT_NEUTRAL) == THREADS_BIT_NEUTRAL
+
+def _tiny_run(tmp_path, name, **changes):
+    """The tiny run with ``changes``: its Dataset, its config and its checkpoint folder."""
+    import bandsim
+
+    cfg = RunConfig.from_dict(dict(TINY_RUN, **changes))
+    folder = tmp_path / name
+    return bandsim.simulate(cfg, checkpoint_dir=folder), cfg, folder
+
+
+def _sampled(ds):
+    """Every sampled variable and coordinate of a run file, and the engine's counters."""
+    out = {name: ds[name].values for name in list(ds.data_vars) + list(ds.coords)}
+    out.update(steps=ds.attrs["steps"], worst_overlap=ds.attrs["worst_overlap"])
+    return out
+
+
+def _checkpoint(folder, config_hash):
+    """The state in the newest checkpoint in folder; CheckpointError if it has another config hash."""
+    from bandsim import checkpoint
+
+    return checkpoint.state_of(checkpoint.load(folder, config_hash))
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    return _tiny_run(tmp_path_factory.mktemp("tiny"), "base")
+
+
+@pytest.mark.parametrize("change", [dict(threads=2), dict(max_overlap=UNREACHED_BOUND),
+                                    dict(checkpoint_every_rev=0.01)], ids=lambda c: next(iter(c)))
+def test_bit_neutral_key_changes_no_bit_of_a_run_and_not_its_checkpoint_hash(tiny_run, tmp_path, change):
+    """Another thread count (2 against 1), another overlap bound (one the run does not reach) or
+    another checkpoint cadence (every sample against every second one): every sampled variable
+    has the same bits, the newest checkpoint the same config hash and the same state,
+    and a checkpoint of the base run resumes under the changed config to the same bits."""
+    import shutil
+
+    import bandsim
+    import numba
+
+    from bandsim.params import BIT_NEUTRAL
+
+    if change.get("threads", 1) > numba.config.NUMBA_NUM_THREADS:
+        pytest.skip("needs 2 Numba threads")
+    base, base_cfg, base_folder = tiny_run
+    assert base.attrs["worst_overlap"] < UNREACHED_BOUND < base_cfg.max_overlap
+    assert set(change) <= BIT_NEUTRAL
+    ds, cfg, folder = _tiny_run(tmp_path, "changed", **change)
+    want, got = _sampled(base), _sampled(ds)
+    assert want.keys() == got.keys()
+    for name in want:
+        np.testing.assert_array_equal(got[name], want[name], err_msg=name)
+    assert cfg.config_hash() == base_cfg.config_hash()
+    # the newest checkpoint (at sample 4 for either cadence) has the base's hash and state
+    base_state = _checkpoint(base_folder, base_cfg.config_hash())
+    changed_state = _checkpoint(folder, base_cfg.config_hash())
+    assert changed_state.keys() == base_state.keys()
+    for name in base_state:
+        np.testing.assert_array_equal(changed_state[name], base_state[name], err_msg=name)
+    # resume the base run's checkpoint under the changed config: accepted, and the same bits
+    shutil.copytree(base_folder, tmp_path / "resumed")
+    resumed = bandsim.simulate(cfg, checkpoint_dir=tmp_path / "resumed")
+    assert resumed.attrs["resumed"] == 1
+    for name, value in _sampled(resumed).items():
+        np.testing.assert_array_equal(value, want[name], err_msg=name)
+
+
+@pytest.mark.parametrize("change", [dict(seed=3), dict(mu_ss=0.4)], ids=lambda c: next(iter(c)))
+def test_key_that_changes_bits_changes_the_run_and_the_checkpoint_hash(tiny_run, tmp_path, change):
+    """The control of the test above, which shows that it can fail: another seed or another
+    small-small friction coefficient changes the sampled variables, the config hash and the
+    checkpoint's hash, and the base run's checkpoint is refused under the changed config."""
+    import shutil
+
+    import bandsim
+
+    from bandsim.checkpoint import CheckpointError
+    from bandsim.params import BIT_NEUTRAL
+
+    base, base_cfg, base_folder = tiny_run
+    assert not set(change) & BIT_NEUTRAL
+    ds, cfg, folder = _tiny_run(tmp_path, "changed", **change)
+    assert not np.array_equal(ds.kinetic_energy.values, base.kinetic_energy.values)
+    assert cfg.config_hash() != base_cfg.config_hash()
+    _checkpoint(folder, cfg.config_hash())
+    with pytest.raises(CheckpointError, match="different configuration"):
+        _checkpoint(folder, base_cfg.config_hash())
+    shutil.copytree(base_folder, tmp_path / "resumed")
+    with pytest.raises(CheckpointError, match="different configuration"):
+        bandsim.simulate(cfg, checkpoint_dir=tmp_path / "resumed")
+
+
+def test_keys_that_change_bits_are_in_the_hash():
+    """Keys outside BIT_NEUTRAL (the geometry, the contact law, the filling, the seed) enter the
+    hash: changing one changes it."""
+    from bandsim.params import BIT_NEUTRAL, PARAMETERS
+
     base = RunConfig()
-    assert base.replace(max_overlap=0.7).config_hash() == base.config_hash()
-    assert base.replace(checkpoint_every_rev=3.0).config_hash() == base.config_hash()
-    assert (base.replace(threads=2).config_hash() == base.config_hash()) == THREADS_BIT_NEUTRAL
-    for key, value in (("mu_cap_s", 0.2), ("caps_rotate", False), ("friction_solver", "explicit"),
-                       ("snapshot_revolutions", [1.0])):
+    other = dict(r_small=2.0e-3, r_large=4.0e-3, drum_radius=0.05, drum_length=0.2, seed=2,
+                 mu_cap_s=0.2, caps_rotate=False, friction_solver="explicit", snapshot_revolutions=[1.0],
+                 n_grains=1000, gravity=9.0, mu_ss=0.4, mu_sl=0.3, gamma0=0.01, k0=300.0)
+    for key, value in other.items():
+        assert key in PARAMETERS and key not in BIT_NEUTRAL, key
         assert base.replace(**{key: value}).config_hash() != base.config_hash(), key
+    assert {"max_overlap", "checkpoint_every_rev", "threads"} <= BIT_NEUTRAL
 
 
 def test_slices_and_cap_gap_bins():
