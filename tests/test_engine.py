@@ -87,7 +87,8 @@ def test_same_bits_for_any_thread_count(dense_bed):
 
 def test_pair_forces_conserve_momentum():
     """No gravity, no wall contact (a gas in the middle of a wide drum): total momentum is
-    conserved to rounding, 1e-12 of the sum of |m v|, over 2,000 steps with collisions."""
+    conserved to rounding, 1e-12 of the sum of |m v|, over 2,000 steps with collisions. A reaction
+    10 % off the action (any error in Newton's third law above rounding) fails it."""
     cfg = RunConfig(n_grains=600, drum_radius=0.2, drum_length=0.4)
     rng = np.random.default_rng(2)
     pos, radius, species = rain(cfg.replace(drum_radius=0.05, drum_length=0.1), rng)

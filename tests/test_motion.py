@@ -7,6 +7,7 @@ import pytest
 
 from bandsim.params import SPECIES_LARGE, SPECIES_SMALL, RunConfig
 from bandsim.system import System
+from mechanics import mechanical_energy
 
 G = 9.81
 
@@ -32,20 +33,30 @@ def _incline(mu, theta_deg, species=SPECIES_SMALL, t_run=0.12):
 @pytest.mark.parametrize("species", [SPECIES_SMALL, SPECIES_LARGE])
 @pytest.mark.parametrize("theta", [10.0, 25.0])
 def test_rolls_without_slipping_when_friction_suffices(species, theta):
-    # rolling needs mu >= (2/7) tan(theta): 0.05 at 10 deg, 0.13 at 25 deg
+    """Rolling needs mu >= (2/7) tan(theta): 0.05 at 10 deg, 0.13 at 25 deg. The acceleration is
+    g sin(theta) / (1 + I/(m R^2)) = 5/7 g sin(theta), within 1 % (measured 1e-13): a 10 % error
+    in g fails it, and one in the moment of inertia I (2.8 % in the acceleration) too. The grain
+    creeps at the slip of the paper's viscous branch, s = F_t/gamma_t with F_t = 2/7 m g sin(theta),
+    within 1 % (measured 1e-11): a 10 % error in gamma_t fails it."""
     a, s = _incline(mu=0.5, theta_deg=theta, species=species)
     assert a == pytest.approx(5 / 7 * G * math.sin(math.radians(theta)), rel=1e-2)
-    # rolling: surface speed matches (slip = creep F/gamma_t only)
     slip = s.vel[0, 0] - s.radius[0] * s.omega[0, 1]
-    assert abs(slip) < 1e-3 * abs(s.vel[0, 0])
+    friction = 2 / 7 * G * math.sin(math.radians(theta)) / s.inv_mass[0]
+    assert slip == pytest.approx(friction / RunConfig().gamma_t, rel=1e-2)
+    assert abs(slip) < 1e-3 * abs(s.vel[0, 0])  # rolling: the surface speed matches
 
 
 @pytest.mark.parametrize("theta", [25.0, 40.0])
 def test_slides_when_friction_is_too_small(theta):
+    """mu = 0.05 < (2/7) tan(theta): the grain slides, and friction decelerates it by
+    mu g cos(theta): g sin(theta) - a, over g cos(theta), is mu within 1 % (measured 1e-12). The
+    friction term alone is compared, as it is only 6-11 % of g sin(theta): a 10 % error in mu
+    fails it; one in g fails the acceleration itself (within 1 %)."""
     mu = 0.05  # < (2/7) tan(theta)
     th = math.radians(theta)
     a, s = _incline(mu=mu, theta_deg=theta)
     assert a == pytest.approx(G * (math.sin(th) - mu * math.cos(th)), rel=1e-2)
+    assert (G * math.sin(th) - a) / (G * math.cos(th)) == pytest.approx(mu, rel=1e-2)
     assert s.vel[0, 0] - s.radius[0] * s.omega[0, 1] > 0.05  # it slides
 
 
@@ -65,32 +76,23 @@ def _lattice_gas(cfg, drum_radius, drum_length, speed, seed):
     return pos, radius, species, vel, omega
 
 
-def _total_energy(s):
-    """Energy at the synchronised time n: v_n = v_{n+1/2} - dt F_n / 2m, x_n = x_{n+1} - dt v_{n+1/2}."""
-    v_n = s.vel - 0.5 * s.dt * s.force * s.inv_mass[:, None]
-    w_n = s.omega - 0.5 * s.dt * s.torque * s.inv_inertia[:, None]
-    x = s.pos.copy()
-    s.pos[:] = x - s.dt * s.vel
-    pe = s.potential_energy()
-    s.pos[:] = x
-    return s.kinetic_energy(vel=v_n, omega=w_n) + pe
-
-
 def test_energy_conserved_without_damping_and_friction():
     """gamma0 = 0, mu = 0, no gravity, resting drum: dense random gas (~300 grains, solid fraction
     ~0.3, 0.1 m/s). Tolerance 1e-4 relative over 1e4 steps at N_dt = 60 (at N_dt = 30 the
-    Verlet energy fluctuation measured 1.4e-4, as (omega dt)^2 predicts)."""
+    Verlet energy fluctuation measured 1.4e-4, as (omega dt)^2 predicts). The elastic energy is
+    counted as k delta^2 / 2 with the pair table's k: a contact force 10 % off k delta breaks the
+    balance and fails it."""
     cfg = RunConfig(gamma0=0.0, mu_ss=0.0, mu_ll=0.0, mu_sl=0.0, mu_sw=0.0, mu_lw=0.0, dt_fraction=60)
     pos, radius, species, vel, omega = _lattice_gas(cfg, 0.05, 0.08, 0.1, seed=3)
     assert len(pos) > 250
     s = System.from_config(cfg, pos, radius, species, drum_radius=0.05, drum_length=0.08,
                            gravity=(0.0, 0.0, 0.0), vel=vel, omega=omega)
     s.run(1)
-    e0 = _total_energy(s)
+    e0 = mechanical_energy(s)
     errs = []
     for _ in range(100):
         s.run(100)
-        errs.append(abs(_total_energy(s) / e0 - 1))
+        errs.append(abs(mechanical_energy(s) / e0 - 1))
     assert s.steps == 10_001
     assert max(errs) < 1e-4
     # spins never change without friction
@@ -100,7 +102,8 @@ def test_energy_conserved_without_damping_and_friction():
 def test_corner_contact_balances_both_walls():
     """A grain pressed into the corner of cylinder and end cap by gravity pointing into it comes to
     rest with each wall's spring carrying its component of the weight (frictionless walls: with
-    friction the split between the two walls is statically indeterminate)."""
+    friction the split between the two walls is statically indeterminate): each overlap is
+    m g / (sqrt(2) k) within 0.1 %, so a 10 % error in the walls' k or in gravity fails it."""
     cfg = RunConfig(mu_sw=0.0, mu_lw=0.0)
     r = cfg.R_L
     g = (0.0, -G / math.sqrt(2), -G / math.sqrt(2))

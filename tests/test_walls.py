@@ -47,9 +47,12 @@ def test_frictionless_cap_exerts_no_tangential_force():
 
 def test_resting_grain_on_a_still_cap_feels_no_wall_velocity():
     """caps_rotate = false, the cylinder turning at 0.5 rev/s: a grain at rest on the cap stays at
-    rest (below 1e-6 m/s after 0.2 s). With caps that turn, the cap under it moves at omega x =
-    0.157 m/s (at x = 5 cm) along +y and friction sets the grain moving (faster than a tenth of
-    that within 0.2 s; a rolling ball on a turntable then circles rather than co-rotates)."""
+    rest (below 1e-6 m/s after 0.2 s). With caps that turn, the cap under it moves at Omega x =
+    0.157 m/s (at x = 5 cm) along +y; friction makes the grain slide, then roll, and a ball rolling
+    on a turntable circles rather than co-rotates: the sliding phase gives it the impulse
+    m_t Omega x, so it rolls at (2/7) Omega x, and its heading turns at (2/7) Omega (for a solid
+    sphere). Both within 1 % (measured 6e-6 and 1e-9) over 0.02-0.2 s: a 10 % error in the cap's
+    velocity or in the moment of inertia (7 % in 2/7) fails it."""
     cfg = RunConfig(caps_rotate=False)
     s = _on_cap(cfg)
     s.omega_drum = cfg.omega_drum
@@ -57,9 +60,12 @@ def test_resting_grain_on_a_still_cap_feels_no_wall_velocity():
     assert np.abs(s.vel).max() < 1e-6
     turning = _on_cap(RunConfig(caps_rotate=True))
     turning.omega_drum = cfg.omega_drum
-    turning.run(int(0.2 / turning.dt))
-    cap_speed = cfg.omega_drum * 0.05
-    assert np.linalg.norm(turning.vel[0]) > 0.1 * cap_speed
+    turning.run(int(0.02 / turning.dt))  # the slide ends after (2/7) Omega x / (mu g) = 9 ms
+    heading0, t0 = math.atan2(turning.vel[0, 1], turning.vel[0, 0]), turning.time
+    turning.run(int(0.18 / turning.dt))
+    heading1, t1 = math.atan2(turning.vel[0, 1], turning.vel[0, 0]), turning.time
+    assert np.hypot(*turning.vel[0, :2]) == pytest.approx(2 / 7 * cfg.omega_drum * 0.05, rel=1e-2)
+    assert (heading1 - heading0) / (t1 - t0) == pytest.approx(2 / 7 * cfg.omega_drum, rel=1e-2)
 
 
 @pytest.mark.parametrize("theta", [10.0, 25.0])
