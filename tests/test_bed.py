@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from bandsim.fill import rain
-from bandsim.params import RunConfig
+from bandsim.params import SPECIES_LARGE, RunConfig
 from bandsim.runner import prepare
+from mechanics import mechanical_energy
 
 G = 9.81
 
@@ -21,6 +22,29 @@ def _inside(s, cfg):
     return (rho <= cfg.R_d).all() and (s.pos[:, 2] > 0).all() and (s.pos[:, 2] < cfg.drum_length).all()
 
 
+def _weight_on_cylinder_springs(s, cfg):
+    """Upward (+y) sum of the cylinder's elastic normal forces k delta n over the bed's weight M g:
+    overlaps from the positions; k, the grains' masses and g from the config (the engine's forces
+    and masses are not read)."""
+    table = cfg.pair_table()
+    large = s.species == SPECIES_LARGE
+    k = np.where(large, table["LW"]["k"], table["SW"]["k"])
+    rho = np.hypot(s.pos[:, 0], s.pos[:, 1])
+    delta = rho + s.radius - cfg.R_d
+    touching = delta > 0
+    lift = np.sum(k[touching] * delta[touching] * -s.pos[touching, 1] / rho[touching])
+    weight = (np.sum(large) * cfg.mass_large + np.sum(~large) * cfg.mass_small) * cfg.gravity
+    return lift / weight
+
+
+# The settled bed carries its weight on the cylinder's springs: the normal forces' upward sum lies
+# within [0.95, 1.02] M g. The rest of the weight hangs on the cylinder's friction (measured 0.9 %
+# of it when settling ends, 2.9 % after 1e5 more resting steps as the heap creeps onto the wall),
+# and the bed as a whole accelerates at about 1 % of g. A 10 % error in the walls' k (0.90 M g),
+# in gravity or in the grains' masses (1.07-1.09 M g) fails it.
+WEIGHT_ON_SPRINGS = (0.95, 1.02)
+
+
 def test_rain_places_grains_without_overlap():
     cfg = RunConfig(n_grains=3000, drum_length=0.1)
     pos, radius, species = rain(cfg, np.random.default_rng(1))
@@ -32,39 +56,55 @@ def test_rain_places_grains_without_overlap():
     assert (species == 0).sum() == cfg.n_small and (species == 1).sum() == cfg.n_large
 
 
-def test_bed_settles_below_threshold_and_keeps_every_grain(settled):
+def test_settled_bed_carries_its_weight_and_keeps_every_grain(settled):
+    """Settled, judged apart from the settling loop's own exit test (kinetic energy): the cylinder's
+    springs carry the bed's weight (WEIGHT_ON_SPRINGS) and the bed as a whole is not accelerating
+    (the total force on it, weight included, below 3 % of M g; measured 1.2 %). Every grain stays
+    inside, no overlap reaches the bound, and the bed lies in the lower half of the drum."""
     cfg, s = settled
-    threshold = 0.5 * s.mass.sum() * cfg.settle_speed**2
-    assert s.kinetic_energy() < threshold
+    lo, hi = WEIGHT_ON_SPRINGS
+    assert lo < _weight_on_cylinder_springs(s, cfg) < hi
+    assert np.linalg.norm(s.force.sum(axis=0)) < 0.03 * s.mass.sum() * G
     assert _inside(s, cfg)
     assert s.worst_overlap < cfg.max_overlap
-    # settled: the bed lies in the lower half of the drum
     assert s.pos[:, 1].max() < 0
 
 
 def test_resting_grains_stay_at_rest_for_1e5_steps(settled):
-    """Hard case: the viscous friction branch is ~50x stiffer than dt. In a resting drum the
-    kinetic energy must decay and never grow by chatter: KE never exceeds its start value; over the
-    last 5e4 steps its median stays below 1e-6 m_S g R_S per grain (rms speed ~ 0.1 mm/s, the
-    creep F/gamma_t of the paper's law) and its peak below 1e-4 m_S g R_S per grain (isolated
-    slips of creeping grains, measured ~3e-5); spins must not flip sign step to step (chatter)."""
+    """Hard case: the viscous friction branch is ~50x stiffer than dt, and an explicit solve of it
+    chatters. In a resting drum, over 1e5 steps sampled every 1e3:
+    - the mechanical energy (kinetic + gravitational + elastic) never grows from one sample to the
+      next (tolerance 1e-9 J; measured: it falls by at least 3e-7 J per sample, for seeds 5 and 7
+      and for the chattering explicit law alike);
+    - the bed comes to rest: the least kinetic energy over the last 5e4 steps is below
+      1e-6 m_S g R_S per grain (measured 5e-8 to 1.5e-7 for seeds 1-5 and 7; the explicit law
+      keeps it at 2.6e-4). Creep (s = F/gamma_t) lets a grain slip now and then, so single samples
+      may rise well above that, even above the settled bed's energy (seed 5: 1.16 times it);
+    - spins keep their sign from one step to the next: the lag-1 correlation of the spins over 20
+      single steps stays above 0.99 (measured 0.9996 to 1.0000 for those seeds; the explicit law
+      gives -0.73);
+    - the bed still carries its weight on the cylinder's springs (WEIGHT_ON_SPRINGS; measured
+      0.971 to 0.984) and every grain stays inside."""
     cfg, s = settled
-    s = s  # continue the settled bed
-    ke0 = s.kinetic_energy()
+    s.run(1)  # the energy needs the forces of a step
+    energy = [mechanical_energy(s)]
     kes = []
     for _ in range(100):
         s.run(1000)
+        energy.append(mechanical_energy(s))
         kes.append(s.kinetic_energy())
-    kes = np.array(kes)
     unit = s.n * cfg.mass_small * G * cfg.r_small
-    assert kes.max() <= ke0
-    assert np.median(kes[50:]) < 1e-6 * unit
-    assert kes[50:].max() < 1e-4 * unit
-    w0 = s.omega.copy()
-    s.run(1)
-    w1 = s.omega
-    corr = (w0 * w1).sum() / np.sqrt((w0**2).sum() * (w1**2).sum())
-    assert corr > 0.9
+    assert np.diff(energy).max() < 1e-9
+    assert min(kes[50:]) < 1e-6 * unit
+    lo, hi = WEIGHT_ON_SPRINGS
+    assert lo < _weight_on_cylinder_springs(s, cfg) < hi
+    lag1 = []
+    for _ in range(20):
+        w0 = s.omega.copy()
+        s.run(1)
+        w1 = s.omega
+        lag1.append((w0 * w1).sum() / np.sqrt((w0**2).sum() * (w1**2).sum()))
+    assert min(lag1) > 0.99
     assert _inside(s, cfg)
 
 
