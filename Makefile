@@ -1,5 +1,6 @@
 # bandsim: one command for each job. Each installs what it needs first (into .venv).
-#   make study       the default study (config/sweep.yaml) -> results/
+#   make study       the default study (config/sweep.yaml) -> results/default/, ending with its report
+#                    results/default/report.html and its table results/default/summary/summary.md
 #   make test        the default test suite (< 10 min on 2 cores)
 #   make test-slurm  the cluster test: starts a local one-node SLURM, runs the smoke study through it
 #   make test-slow   the slow tests
@@ -19,7 +20,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 study: install
-	$(BIN)/snakemake --cores 2
+	$(BIN)/snakemake --cores 2 --report results/default/report.html --report-after-run
 
 accuracy: install
 	$(BIN)/snakemake --cores 2 accuracy

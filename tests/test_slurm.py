@@ -3,7 +3,7 @@
 Marked `slurm` (not in the default suite): `make test-slurm` or `pytest -m slurm`; `.ci/run`
 runs it. It starts the cluster with scripts/slurm-up.sh (installing Debian's slurm-wlm and munge
 when missing), runs the smoke study through profiles/slurm-local, checks that every simulation
-ran as its own SLURM job and that results/summary/runs.csv equals a local `--cores 2` run of the
+ran as its own SLURM job and that results/smoke/summary/runs.csv equals a local `--cores 2` run of the
 same config, checks that a failing rule makes Snakemake exit non-zero naming the job, and stops
 every daemon it started (scripts/slurm-down.sh). Every step has a hard timeout.
 """
@@ -45,7 +45,7 @@ def cluster():
 def _job_ids(root: Path, rule: str) -> dict[str, str]:
     """{run id: SLURM job id} from the engine's per-run logs (study.run_simulation writes it)."""
     ids = {}
-    for log in (root / "results" / "logs" / rule).glob("*.log"):
+    for log in (root / "results" / "smoke" / "logs" / rule).glob("*.log"):
         m = re.search(r"SLURM_JOB_ID (\S+?),", log.read_text())
         ids[log.stem] = m.group(1) if m else "none"
     return ids
@@ -59,8 +59,8 @@ def test_smoke_study_on_slurm_equals_local_run(cluster, tmp_path):
     rc, out = snakemake(["--profile", "profiles/slurm-local", "--configfile", "config/smoke.yaml"],
                         remote, SLURM_STUDY_TIMEOUT_S)
     assert rc == 0, out[-6000:]
-    runs_local = pd.read_csv(local / "results" / "summary" / "runs.csv")
-    runs_slurm = pd.read_csv(remote / "results" / "summary" / "runs.csv")
+    runs_local = pd.read_csv(local / "results" / "smoke" / "summary" / "runs.csv")
+    runs_slurm = pd.read_csv(remote / "results" / "smoke" / "summary" / "runs.csv")
     # every simulation ran as its own SLURM job
     ids = _job_ids(remote, "simulate")
     assert set(ids) == set(runs_slurm.run_id)
@@ -84,4 +84,4 @@ def test_failing_rule_fails_snakemake_and_names_the_job(cluster, tmp_path):
                         root, SLURM_STUDY_TIMEOUT_S)
     assert rc != 0
     assert "Error in rule simulate" in out and "L5cm_c1.00_s1" in out
-    assert not (root / "results" / "runs" / "L5cm_c1.00_s1" / "cs.nc").exists()
+    assert not (root / "results" / "fail" / "runs" / "L5cm_c1.00_s1" / "cs.nc").exists()

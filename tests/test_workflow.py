@@ -1,8 +1,12 @@
 """The Snakemake study (Snakefile, config/, workflow/, profiles/), run in temporary copies.
 
-1. the smoke study (config/smoke.yaml) runs end to end and every summary file, table and figure
-   is there and well formed; the HTML report has every figure with its caption;
-2. a dry run of the default study (config/sweep.yaml) lists one simulate job per run;
+1. the smoke study (config/smoke.yaml) runs end to end into results/smoke/, longest runs first,
+   printing the simulations done and the time left, and every summary file, table, figure and
+   summary.md is there and well formed; the HTML report (--report-after-run, as `make study`)
+   has every figure with its caption; two studies run one after the other leave both folders
+   intact;
+2. a dry run of the default study (config/sweep.yaml) lists one simulate job per run, each with
+   the priority that starts the longest first; every shipped study file dry-runs;
 3. bad sweep files are refused before any job, with a message naming the key;
 4. adding a seed reruns only the new simulations, changing a physics key reruns them all,
    changing threads or resources reruns nothing (dry runs on the finished smoke study);
@@ -26,7 +30,8 @@ import shutil
 import numpy as np
 import pytest
 import yaml
-from wfhelpers import NEEDS_SNAKEMAKE, copy_workflow, job_counts, jobs_of, run_all, snakemake, write_yaml
+from wfhelpers import (NEEDS_SNAKEMAKE, copy_workflow, job_counts, job_priorities, jobs_of, run_all, snakemake,
+                       write_yaml)
 
 from bandsim import study
 from bandsim.params import RunConfig
@@ -44,10 +49,13 @@ METRIC_KEYS = {
     "mu_ll", "contrast", "params", "analysis", "run_id", "sweep", "wall_time_s",
     "particle_steps_per_s", "steps", "dt", "threads",
 }
-PHASE_OSC_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs", "n_oscillating",
-                     "fraction_oscillating", "median_period_rotations"]
+PHASE_OSC_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs", "n_oscillating", "measure", "over_threshold",
+                     "over_threshold_low", "over_threshold_high", "over_threshold_by_seed", "above_threshold",
+                     "p_value", "median_period_rotations", "window_from_rev_min", "window_from_rev_max",
+                     "window_to_rev_min", "window_to_rev_max"]
 PHASE_BAND_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs"] + [
-    f"n_{s}_bands_{q}" for s in ("s", "l") for q in ("median", "min", "max")]
+    f"n_{s}_bands_{q}" for s in ("s", "l") for q in ("by_seed", "mode", "min", "max")] + [
+    "final_from_rev_min", "final_to_rev_max"]
 PHASE_CAP_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs", "n_caps_s", "n_caps_l", "n_caps_mixed",
                      "n_caps_none", "cap_layer_majority", "cap_s_share_mean", "cap_s_share_bed"]
 RUN_FIGURES = ("spacetime.png", "binary.png", "delta_seg.png")
@@ -56,9 +64,11 @@ RUN_FIGURES = ("spacetime.png", "binary.png", "delta_seg.png")
 # ---- 1. the smoke study --------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def smoke(tmp_path_factory):
-    """The smoke study, run once: (directory, Study, snakemake output)."""
+    """The smoke study, run once with its report, as `make study` runs the default one:
+    (directory, Study, snakemake output)."""
     root = copy_workflow(tmp_path_factory.mktemp("smoke"))
-    rc, out = snakemake(["--cores", SMOKE_CORES, "--configfile", "config/smoke.yaml"], root, SMOKE_TIMEOUT_S)
+    rc, out = snakemake(["--cores", SMOKE_CORES, "--configfile", "config/smoke.yaml",
+                         "--report", "results/smoke/report.html", "--report-after-run"], root, SMOKE_TIMEOUT_S)
     assert rc == 0, f"smoke study failed (rc {rc}):\n{out[-6000:]}"
     return root, study.Study.from_file(root / "config" / "smoke.yaml"), out
 
@@ -68,9 +78,12 @@ def test_smoke_study_outputs(smoke):
     import pandas as pd
 
     root, st, out = smoke
-    results = root / "results"
+    results = root / "results" / "smoke"
+    assert sorted(p.name for p in (root / "results").iterdir() if not p.name.startswith(".")) in (
+        ["smoke"], ["first", "second", "smoke"])  # nothing outside the study's folder but the shared cache
+    assert sorted(p.name for p in results.iterdir()) == ["benchmarks", "logs", "report.html", "runs", "summary"]
     n = len(st.ids)
-    sweep = st.sweep
+    sweep = st.config
     assert n == len(sweep["drum_lengths"]) * len(sweep["contrasts"]) * len(sweep["seeds"]) == 8
 
     # the Numba cache was compiled once, before any simulation started; its marker names the engine
@@ -105,12 +118,21 @@ def test_smoke_study_outputs(smoke):
     assert (counts == 2 * caps["n_runs"]).all()  # two caps per run, each counted once
     assert caps["cap_s_share_bed"].between(0, 1).all() and caps["cap_s_share_mean"].dropna().between(0, 1).all()
 
+    assert (osc["measure"] == "strength").all() and osc["over_threshold"].between(0, 100).all()
+    for col in ("n_s_bands_mode", "n_l_bands_mode", "n_s_bands_min", "n_l_bands_max"):
+        assert (bands[col] == bands[col].round()).all(), col  # whole bands, never a fractional median
+    assert bands["n_s_bands_by_seed"].str.fullmatch(r"s1:\d+, s2:\d+").all()
+    md = (results / "summary" / "summary.md").read_text()
+    assert md.startswith("# Study smoke: 8 runs, 4 cells") and md.count("\n| ") == cells + 1  # header + one row per cell
+    assert "paper's convention" in md and "1 % threshold" in md
+
     pngs = [results / "summary" / f"{name}.png" for name in ("phase_oscillation", "phase_bands", "phase_cap_layer")]
     for rid in st.ids:
         run_dir = results / "runs" / rid
         metrics = json.loads((run_dir / "metrics.json").read_text())
         assert METRIC_KEYS <= set(metrics), METRIC_KEYS - set(metrics)
-        assert metrics["run_id"] == rid and metrics["sweep"] == st.runs[rid].swept()
+        assert metrics["run_id"] == rid and metrics["axes"] == st.runs[rid].axes
+        assert metrics["analysis_window_source"] in ("pre_merging", "default")
         series = pd.read_csv(run_dir / "delta_seg.csv")
         assert list(series.columns) == ["rotation", "time_s", "delta_seg", "delta_seg_left", "delta_seg_right",
                                         "delta_seg_left_paper", "delta_seg_right_paper",
@@ -130,21 +152,67 @@ def test_smoke_study_outputs(smoke):
         assert image[..., :3].std() > 0.01, f"{png} is blank"
 
 
+def test_smoke_runs_longest_first_and_shows_the_time_left(smoke):
+    """The simulations start longest first (their log's start line), and each finished one
+    prints how many are done and the time left."""
+    root, st, out = smoke
+    logs = root / "results" / "smoke" / "logs" / "simulate"
+    started = {rid: (logs / f"{rid}.log").read_text().splitlines()[0] for rid in st.ids}
+    assert all(line.startswith("started ") for line in started.values())
+    longest = max(st.estimate(r)["seconds"] for r in st.ids)
+    long_runs = [r for r in st.ids if st.estimate(r)["seconds"] == longest]
+    short_runs = [r for r in st.ids if r not in long_runs]
+    assert long_runs and short_runs
+    # ISO times of one zone sort as text: every long run started no later than the first short one
+    assert max(started[r] for r in long_runs) <= min(started[r] for r in short_runs), started
+    lines = re.findall(r"^study smoke: (\d+) of 8 simulations done.*$", out, flags=re.M)
+    assert lines[0] == "0" and lines[-1] == "8" and len(lines) == 9, lines  # at start, then after each run
+    assert re.search(r"^study smoke: 3 of 8 simulations done.*; about .* left on \d+ cores?", out, flags=re.M)
+
+
 def test_smoke_report_has_every_figure_with_caption(smoke):
     root, st, _ = smoke
-    rc, out = snakemake(["--report", "results/report.html", "--configfile", "config/smoke.yaml"], root)
-    assert rc == 0, out[-4000:]
-    html = (root / "results" / "report.html").read_text()
+    html = (root / "results" / "smoke" / "report.html").read_text()
     for rid in st.ids:
         for name in RUN_FIGURES:
-            assert f"results/runs/{rid}/{name}" in html, (rid, name)
+            assert f"results/smoke/runs/{rid}/{name}" in html, (rid, name)
         for caption in ("Grey-scale space-time plot of run", "Binary space-time plot of run",
                         "Segregation function of run"):
             assert f"{caption} {rid}" in html, (caption, rid)
-    for name in ("phase_oscillation.png", "phase_bands.png", "phase_cap_layer.png", "runs.csv"):
-        assert f"results/summary/{name}" in html
+    for name in ("phase_oscillation.png", "phase_bands.png", "phase_cap_layer.png", "runs.csv", "summary.md"):
+        assert f"results/smoke/summary/{name}" in html
     assert "Oscillation phase diagram" in html and "Band-count phase diagram" in html
     assert "End-cap layer phase diagram" in html and "drum_length across, contrast up" in html
+    assert "Summary table of study smoke" in html
+
+
+def test_two_studies_leave_each_others_folders_intact(smoke):
+    """One study never changes a file of another: the one-run smoke study under two names, run
+    one after the other in the same workflow folder (with the smoke study's Numba cache)."""
+    root, _, _ = smoke
+    one_run = {"base": "config/smoke.yaml", "drum_lengths": [0.05], "contrasts": [1.0], "seeds": [1]}
+    for name in ("first", "second"):
+        write_yaml(one_run, root / "config" / f"{name}.yaml")
+    before_smoke = _tree(root / "results" / "smoke")
+    rc, out = snakemake(["--cores", SMOKE_CORES, "--configfile", "config/first.yaml"], root, SMOKE_TIMEOUT_S)
+    assert rc == 0, out[-4000:]
+    assert "numba_cache" not in job_counts(out)  # the shared cache
+    first = _tree(root / "results" / "first")
+    assert (root / "results" / "first" / "summary" / "summary.md").is_file()
+    rc, out = snakemake(["--cores", SMOKE_CORES, "--configfile", "config/second.yaml"], root, SMOKE_TIMEOUT_S)
+    assert rc == 0, out[-4000:]
+    assert job_counts(out)["simulate"] == 1
+    assert _tree(root / "results" / "first") == first, "the second study changed the first one's files"
+    assert _tree(root / "results" / "smoke") == before_smoke
+    second = root / "results" / "second"
+    runs = [p.name for p in (second / "runs").iterdir()]
+    assert runs == ["L5cm_c1.00_s1"] and (second / "summary" / "runs.csv").is_file()
+    # same configuration, same seed: the same bits in both folders
+    import xarray as xr
+
+    with xr.open_dataset(root / "results" / "first" / "runs" / runs[0] / "cs.nc") as a, \
+            xr.open_dataset(second / "runs" / runs[0] / "cs.nc") as b:
+        assert np.array_equal(a["cs"].values, b["cs"].values)
 
 
 # ---- 2. the default study -----------------------------------------------------------------------
@@ -153,8 +221,8 @@ def test_default_study_dry_run_lists_every_run(tmp_path):
     sweep = yaml.safe_load((root / "config" / "sweep.yaml").read_text())
     expected = {study.run_id(length, c, s)
                 for length in sweep["drum_lengths"] for c in sweep["contrasts"] for s in sweep["seeds"]}
-    assert len(sweep["drum_lengths"]) >= 2 and len(sweep["seeds"]) >= 2
-    assert len(sweep["contrasts"]) >= 2 and 1.0 in sweep["contrasts"]
+    assert len(sweep["drum_lengths"]) >= 3 and len(sweep["seeds"]) >= 2
+    assert len(sweep["contrasts"]) >= 3 and 1.0 in sweep["contrasts"] and len(expected) >= 18
     # a marker of another engine (and a results folder) from an earlier study must survive parsing
     stale = root / "results" / ".numba_cache.0123456789abcdef.done"
     stale.parent.mkdir()
@@ -165,8 +233,17 @@ def test_default_study_dry_run_lists_every_run(tmp_path):
     assert _tree(root) == before, "a dry run must leave the tree unchanged (parsing has no side effects)"
     counts = job_counts(out)
     assert counts["simulate"] == counts["analyze_run"] == counts["run_config"] == len(expected)
-    assert counts["numba_cache"] == counts["summarize"] == counts["phase_diagrams"] == 1
+    assert counts["numba_cache"] == counts["summarize"] == counts["phase_diagrams"] == counts["summary_md"] == 1
     assert jobs_of(out, "simulate") == expected
+    assert "results/default/runs/" in out and "results/default/summary/summary.md" in out
+    # the priority each simulation gets: higher for a longer run, so the longest start first
+    st = study.Study.from_file(root / "config" / "sweep.yaml")
+    priority = job_priorities(out, "simulate")
+    assert priority == {rid: st.priority(rid) for rid in expected}
+    by_time = sorted(expected, key=lambda r: st.estimate(r)["seconds"])
+    assert [priority[r] for r in by_time] == sorted(priority.values())
+    assert priority[by_time[-1]] > priority[by_time[0]]
+    assert all(p > max(priority.values()) for p in job_priorities(out, "analyze_run").values())
 
 
 def _tree(root):
@@ -209,7 +286,7 @@ def test_partial_configfile_is_layered_on_the_default_study(tmp_path):
     sweep = yaml.safe_load((root / "config" / "sweep.yaml").read_text())
     default = sweep["run"]
     length_cm = round(100 * sweep["drum_lengths"][0])
-    target = f"results/runs/L{length_cm}cm_c{sweep['contrasts'][0]:.2f}_s7/config.yaml"
+    target = f"results/partial/runs/L{length_cm}cm_c{sweep['contrasts'][0]:.2f}_s7/config.yaml"
     rc, out = snakemake([target, "--cores", "1", "--configfile", "config/partial.yaml"], root)
     assert rc == 0, out[-4000:]
     assert "layered on" in out and "sweep.yaml" in out
@@ -242,6 +319,26 @@ def test_sweep_of_other_keys_dry_runs(tmp_path):
     rc, out = snakemake(["-n", "--configfile", "config/endwalls.yaml"], root)
     assert rc == 0, out[-4000:]
     assert jobs_of(out, "simulate") == set(st.ids) and job_counts(out)["phase_diagrams"] == 1
+    assert "results/endwalls/runs/" in out
+
+
+LONG_RUN_CONFIGS = ("reproduce", "reproduce_explicit", "reproduce_seeds", "explicit_slice", "leads", "paper")
+
+
+def test_study_files_for_the_long_runs_dry_run(tmp_path):
+    """Each runs with one `snakemake --cores 2 --configfile FILE`, into its own folder."""
+    root = copy_workflow(tmp_path / "wf")
+    res = run_all({name: ["-n", "--cores", "2", "--configfile", f"config/{name}.yaml"] for name in LONG_RUN_CONFIGS},
+                  root)
+    for name, (rc, out) in res.items():
+        assert rc == 0, (name, out[-4000:])
+        st = study.Study.from_file(root / "config" / f"{name}.yaml")
+        assert jobs_of(out, "simulate") == set(st.ids), name
+        assert f"results/{name}/summary/summary.md" in out and "phase_diagrams" not in job_counts(out)
+        priority = job_priorities(out, "simulate")
+        longest = st.longest_first()[0]
+        assert priority[longest] == max(priority.values()), (name, priority)
+    assert not (root / "results").exists()
 
 
 # ---- 3. bad sweep files ---------------------------------------------------------------------------
@@ -256,7 +353,11 @@ def _set_run(key, value):
 BAD_SWEEPS = {  # case: (change to config/smoke.yaml, text the message must contain)
     "unknown_key": (_set("colour", "red"), "'colour' was unexpected"),
     "unknown_run_key": (_set_run("fill_fration", 0.3), "'fill_fration' was unexpected"),
-    "swept_key_in_run": (_set_run("seed", 3), "run.seed is set by the sweep (seeds)"),
+    "design_key_in_run": (_set_run("seed", 3), "run.seed is set by the design (seeds)"),
+    "old_key": (_set("sweep", {"fill_fraction": [0.2]}), "is now called grid:"),
+    "reserved_name": (_set("name", "accuracy"), "name: 'accuracy' is reserved"),
+    "bad_name": (_set("name", "my results"), "name: 'my results' is not a folder name"),
+    "bad_measure": (_set("analysis", {"oscillation_measure": "peak"}), "analysis.oscillation_measure: 'peak' is not one of"),
     "two_designs": (_set("runs", {"B": {"mu_ss": 0.6}}), "a study names one design"),
     "wrong_type": (_set("seeds", [1, 2.5]), "seeds[1]: 2.5 is not of type 'integer'"),
     "wrong_type_run": (_set_run("revolutions", "many"), "run.revolutions: 'many' is not of type 'number'"),
@@ -361,7 +462,7 @@ def test_failed_run_leaves_no_output_and_the_rest_goes_on(smoke, tmp_path):
     root, st, _ = smoke
     work = tmp_path / "wf"
     shutil.copytree(root, work, symlinks=True)  # keeps mtimes and .snakemake/ metadata
-    runs = work / "results" / "runs"
+    runs = work / "results" / "smoke" / "runs"
     bad, new = st.ids[0], st.ids[-1]
     cfg = yaml.safe_load((runs / bad / "config.yaml").read_text())
     cfg["fill_fraction"] = 0.9  # out of range: `bandsim run` exits 2 before simulating
@@ -370,10 +471,10 @@ def test_failed_run_leaves_no_output_and_the_rest_goes_on(smoke, tmp_path):
     rc, out = snakemake(["--cores", SMOKE_CORES, "--keep-going", "--configfile", "config/smoke.yaml"], work,
                         SMOKE_TIMEOUT_S)
     assert rc != 0, out[-4000:]
-    assert "Error in rule simulate" in out and f"results/runs/{bad}/cs.nc" in out
+    assert "Error in rule simulate" in out and f"results/smoke/runs/{bad}/cs.nc" in out
     assert not (runs / bad / "cs.nc").exists() and not list((runs / bad).glob("*.nc*"))
-    log = (work / "results" / "logs" / "simulate" / f"{bad}.log").read_text()
+    log = (work / "results" / "smoke" / "logs" / "simulate" / f"{bad}.log").read_text()
     assert "fill_fraction = 0.9 is out of range" in log
     assert (runs / new / "metrics.json").is_file() and (runs / new / "spacetime.png").is_file()
-    summary = work / "results" / "summary" / "runs.csv"
+    summary = work / "results" / "smoke" / "summary" / "runs.csv"
     assert summary.stat().st_mtime < (runs / new / "metrics.json").stat().st_mtime  # not rebuilt

@@ -88,6 +88,18 @@ def jobs_of(output: str, rule: str) -> set[str]:
     return ids
 
 
+def job_priorities(output: str, rule: str) -> dict[str, int]:
+    """{run id: priority} of the jobs of ``rule`` listed by a dry run (its ``priority:`` lines)."""
+    out = {}
+    for block in re.split(r"\n(?=\[.*\d{4}\]\n)", output):
+        if re.search(rf"^(local)?rule {rule}:", block, flags=re.M):
+            run = re.search(r"wildcards: run=(\S+)", block)
+            priority = re.search(r"^\s+priority: (\d+)", block, flags=re.M)
+            if run:
+                out[run.group(1)] = int(priority.group(1)) if priority else 0
+    return out
+
+
 def write_yaml(data: dict, path: Path) -> Path:
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path

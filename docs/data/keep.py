@@ -1,12 +1,15 @@
 """Keep a study's small run files under docs/data/ (the data behind the README's figures).
 
-    python docs/data/keep.py NAME [--results results] [--runs RUN ...] [--no-summary]
+    python docs/data/keep.py NAME [--study STUDY | --results FOLDER] [--runs RUN ...] [--no-summary]
 
-Copies into docs/data/NAME/: the study summary (results/summary/*.csv), and for each run its
+Copies the study results/STUDY/ (default: results/NAME/) into docs/data/NAME/: its summary
+(summary/*.csv, summary.md and the phase diagrams, summary/*.png), and for each run its
 metrics.json and its run file without the particle snapshots (the `snapshot` dimension), the
 rest compressed (zlib): c_s and c_l counts, the per-slice radial means, the cap profiles and the
 time series. Every figure of the README can be redrawn from these with bandsim.analysis and
-bandsim.plots. Files are written to a temporary name and renamed.
+bandsim.plots. Files are written to a temporary name and renamed. E.g. the default study:
+
+    python docs/data/keep.py study --study default
 """
 
 from __future__ import annotations
@@ -38,11 +41,16 @@ def strip_snapshots(src: Path, dst: Path) -> int:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("name", help="folder under docs/data/")
-    p.add_argument("--results", default="results", help="the study's results folder")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--study", help="the study's name: its folder results/STUDY/ (default: NAME)")
+    where.add_argument("--results", help="the study's results folder (default: results/STUDY/)")
     p.add_argument("--runs", nargs="*", help="run ids (default: every results/runs/<run>/cs.nc)")
     p.add_argument("--no-summary", action="store_true", help="do not copy results/summary/*.csv")
     a = p.parse_args(argv)
-    results, out = Path(a.results), HERE / a.name
+    results = Path(a.results) if a.results else Path("results") / (a.study or a.name)
+    out = HERE / a.name
+    if not (results / "runs").is_dir():
+        raise SystemExit(f"{results / 'runs'} does not exist: run the study first (or give --study / --results)")
     out.mkdir(parents=True, exist_ok=True)
     runs = a.runs or sorted(d.name for d in (results / "runs").iterdir() if (d / "cs.nc").exists())
     total = 0
@@ -52,10 +60,15 @@ def main(argv=None) -> int:
             raise SystemExit(f"{src / 'cs.nc'} does not exist: run the study first")
         total += strip_snapshots(src / "cs.nc", out / f"{run}.nc")
         if (src / "metrics.json").exists():
-            shutil.copyfile(src / "metrics.json", out / f"{run}.metrics.json")
+            tmp = out / f".{run}.metrics.json.tmp"
+            shutil.copyfile(src / "metrics.json", tmp)
+            tmp.replace(out / f"{run}.metrics.json")
     if not a.no_summary:
-        for csv in sorted((results / "summary").glob("*.csv")):
-            shutil.copyfile(csv, out / csv.name)
+        summary = results / "summary"
+        for path in sorted([*summary.glob("*.csv"), *summary.glob("*.png"), *summary.glob("*.md")]):
+            tmp = out / f".{path.name}.tmp"
+            shutil.copyfile(path, tmp)
+            tmp.replace(out / path.name)
     print(f"{len(runs)} runs kept in {out} ({total / 1e6:.1f} MB of run files)")
     return 0
 

@@ -45,7 +45,7 @@ rule accuracy_contact:
     output:
         "results/accuracy/{acc}/contact.csv",
     log:
-        "results/logs/accuracy/{acc}/contact.log",
+        "results/accuracy/{acc}/logs/contact.log",
     threads: 1
     script:
         "../scripts/accuracy_contact.py"
@@ -59,7 +59,7 @@ rule accuracy_drum:
     output:
         "results/accuracy/{acc}/drum/{setting}_s{seed}.json",
     log:
-        "results/logs/accuracy/{acc}/{setting}_s{seed}.log",
+        "results/accuracy/{acc}/logs/{setting}_s{seed}.log",
     wildcard_constraints:
         acc=r"[A-Za-z0-9_-]+",
         setting=accuracy.SETTING_PATTERN,

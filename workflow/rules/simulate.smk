@@ -4,13 +4,14 @@
 rule numba_cache:
     # Compile every Numba kernel once (one SS impact + a 60-grain drum) into NUMBA_CACHE_DIR before
     # any simulation starts, so that parallel jobs never compile (and write) the cache at the same
-    # time. Its output is named by the engine's digest, so an engine change makes it again, and
-    # with it every simulation (their input is remade: results of two engines are never mixed).
-    # On SLURM it runs on a compute node (the cache is specific to the CPU).
+    # time. Shared by every study (results/.numba_cache/). Its output is named by the engine's
+    # digest, so an engine change makes it again, and with it every simulation (their input is
+    # remade: results of two engines are never mixed). On SLURM it runs on a compute node (the
+    # cache is specific to the CPU).
     output:
         NUMBA_DONE,
     log:
-        "results/logs/numba_cache.log",
+        NUMBA_DONE.removesuffix(".done") + ".log",
     threads: 1
     resources:
         runtime=20,
@@ -26,7 +27,7 @@ rule run_config:
     # config.yaml (trigger "mtime"), the simulation and everything after it; adding a seed or an
     # axis value only adds runs; changing a runtime key or resources: reruns nothing.
     output:
-        "results/runs/{run}/config.yaml",
+        f"{R}/runs/{{run}}/config.yaml",
     params:
         config=lambda wc: STUDY.runs[wc.run].config,
     localrule: True
@@ -41,15 +42,18 @@ rule simulate:
     # the runtime keys (max_overlap, checkpoint_every_rev) are read from the study when the job
     # starts, so they are no rerun trigger. runtime (min) and mem_mb from grains x steps /
     # throughput (bandsim.study.estimate_resources), scaled by the attempt number on a retry.
+    # priority: the rank of the run's expected wall time, so that the longest runs start first and
+    # no long run is left to run alone at the end (a dry run lists them in that order).
     input:
-        config="results/runs/{run}/config.yaml",
+        config=f"{R}/runs/{{run}}/config.yaml",
         numba_cache=ancient(NUMBA_DONE),
     output:
-        "results/runs/{run}/cs.nc",
+        f"{R}/runs/{{run}}/cs.nc",
     log:
-        "results/logs/simulate/{run}.log",
+        f"{R}/logs/simulate/{{run}}.log",
     benchmark:
-        "results/benchmarks/simulate/{run}.tsv"
+        f"{R}/benchmarks/simulate/{{run}}.tsv"
+    priority: lambda wc: STUDY.priority(wc.run)
     threads: lambda wc: STUDY.runs[wc.run].threads
     resources:
         runtime=lambda wc, attempt: STUDY.estimate(wc.run)["runtime_min"] * attempt,

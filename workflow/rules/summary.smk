@@ -1,43 +1,72 @@
-# Study-wide tables and phase diagrams (cheap: run on the submitting machine).
+# Study-wide tables, phase diagrams and summary.md (cheap: run on the submitting machine).
+
+MEASURE = STUDY.oscillation_measure
+SUMMARY_PARAMS = dict(
+    measure=MEASURE,
+    band_convention=STUDY.band_convention,
+    controls=STUDY.controls(),  # run id -> its equal-friction control's run ids
+    run_files={r: f"{R}/runs/{r}/cs.nc" for r in RUNS},
+)
 
 
 rule summarize:
-    # One row per run: swept values, seed, grains, revolutions, every metric, wall time, throughput,
+    # One row per run: axis values, seed, grains, revolutions, every metric, wall time, throughput,
     # engine digest (the log warns when runs of different engines are mixed).
     input:
-        expand("results/runs/{run}/metrics.json", run=RUNS),
+        expand(f"{R}/runs/{{run}}/metrics.json", run=RUNS),
     output:
-        report("results/summary/runs.csv", caption="../report/runs.rst", category="Summary"),
+        report(f"{R}/summary/runs.csv", caption="../report/runs.rst", category="Summary"),
     log:
-        "results/logs/summarize.log",
+        f"{R}/logs/summarize.log",
     localrule: True
     script:
         "../scripts/summarize.py"
 
 
+rule summary_md:
+    # The table a user reads first: one row per cell (the runs that differ only in their seed)
+    # with each seed's bands, the oscillation measure over its threshold and the cap layers.
+    input:
+        runs=f"{R}/summary/runs.csv",
+        run_files=run_files_if(MEASURE == "comparative"),
+    params:
+        name=STUDY.name,
+        cell_axes=[a for a, _ in STUDY.axes] or ["run"],
+        **SUMMARY_PARAMS,
+    output:
+        report(f"{R}/summary/summary.md", caption="../report/summary_md.rst", category="Summary"),
+    log:
+        f"{R}/logs/summary_md.log",
+    localrule: True
+    script:
+        "../scripts/summary_md.py"
+
+
 rule phase_diagrams:
     # Over the study's two phase axes (drum length x contrast for a product study; phase_axes of a
-    # sweep): fraction of seeds oscillating + median period; band counts; end-cap layer species.
-    # Not for named runs.
+    # grid): the oscillation measure over its threshold; each seed's band counts; end-cap layer
+    # species. Not for named runs.
     input:
-        "results/summary/runs.csv",
+        runs=f"{R}/summary/runs.csv",
+        run_files=run_files_if(MEASURE == "comparative"),
     params:
         axes=list(STUDY.phase_axes or ("drum_length", "contrast")),
+        **SUMMARY_PARAMS,
     output:
-        oscillation_csv=report("results/summary/phase_oscillation.csv",
+        oscillation_csv=report(f"{R}/summary/phase_oscillation.csv",
                                caption="../report/phase_oscillation_table.rst", category="Summary"),
-        oscillation_png=report("results/summary/phase_oscillation.png",
+        oscillation_png=report(f"{R}/summary/phase_oscillation.png",
                                caption="../report/phase_oscillation.rst", category="Summary"),
-        bands_csv=report("results/summary/phase_bands.csv",
+        bands_csv=report(f"{R}/summary/phase_bands.csv",
                          caption="../report/phase_bands_table.rst", category="Summary"),
-        bands_png=report("results/summary/phase_bands.png",
+        bands_png=report(f"{R}/summary/phase_bands.png",
                          caption="../report/phase_bands.rst", category="Summary"),
-        cap_layer_csv=report("results/summary/phase_cap_layer.csv",
+        cap_layer_csv=report(f"{R}/summary/phase_cap_layer.csv",
                              caption="../report/phase_cap_layer_table.rst", category="Summary"),
-        cap_layer_png=report("results/summary/phase_cap_layer.png",
+        cap_layer_png=report(f"{R}/summary/phase_cap_layer.png",
                              caption="../report/phase_cap_layer.rst", category="Summary"),
     log:
-        "results/logs/phase_diagrams.log",
+        f"{R}/logs/phase_diagrams.log",
     localrule: True
     script:
         "../scripts/phase_diagrams.py"

@@ -12,6 +12,6 @@ with study.log_to(snakemake.log[0]):  # noqa: F821
         binary_path=out.binary,
         delta_seg_path=out.delta_seg,
         run=snakemake.wildcards.run,  # noqa: F821
-        swept=dict(snakemake.params.swept),  # noqa: F821
+        axes=dict(snakemake.params.axes),  # noqa: F821
         window=snakemake.params.window,  # noqa: F821
     )

@@ -1,4 +1,4 @@
-"""Rule summarize: every run's metrics.json -> results/summary/runs.csv (bandsim.study.write_runs_csv)."""
+"""Rule summarize: every run's metrics.json -> results/<study>/summary/runs.csv (bandsim.study.write_runs_csv)."""
 
 from bandsim import study
 

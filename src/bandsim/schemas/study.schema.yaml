@@ -26,6 +26,14 @@ $defs:
     uniqueItems: true
 
 properties:
+  name:
+    description: >-
+      the study's name: its results go to results/<name>/ (default: the stem of the --configfile,
+      e.g. endwalls for config/endwalls.yaml; config/sweep.yaml names itself default). Letters,
+      digits, _ and -; `accuracy` is reserved for results/accuracy/<name>/
+    type: string
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"
+
   base:
     description: >-
       the study file this one is layered on (path relative to the workflow folder), or null for
@@ -35,25 +43,26 @@ properties:
 
   # -- design 1: the product drum_lengths x contrasts x seeds
   drum_lengths:
-    description: drum lengths l to sweep (m)
+    description: the drum lengths l of the product design (m)
     $ref: "#/$defs/values"
     items: {type: number, exclusiveMinimum: 0, maximum: 10}
   contrasts:
-    description: friction contrasts mu_SS / mu_LL to sweep (mu_SS = contrast x run.mu_ll)
+    description: the friction contrasts mu_SS / mu_LL of the product design (mu_SS = contrast x run.mu_ll)
     $ref: "#/$defs/values"
     items: {type: number, exclusiveMinimum: 0, maximum: 10}
   seeds: {$ref: "#/$defs/seeds"}
 
-  # -- design 2: the product of any axes x seeds
-  sweep:
+  # -- design 2: a grid, the product of any axes x seeds
+  grid:
     description: >-
-      axes to sweep: a run key (e.g. fill_fraction) or a derived axis (contrast: mu_ss = value x
-      mu_ll; mu_cap: mu_cap_s = mu_cap_l = value) -> list of values
+      the grid's axes: a run key that changes results (e.g. fill_fraction, friction_solver,
+      dt_fraction) or a derived axis (contrast: mu_ss = value x mu_ll; mu_cap: mu_cap_s = mu_cap_l
+      = value) -> list of values
     type: object
     minProperties: 1
     additionalProperties: {$ref: "#/$defs/values"}
   phase_axes:
-    description: the two axes of the phase diagrams (x, y); default the first two axes of sweep
+    description: the two axes of the phase diagrams (x, y); default the first two axes of grid
     type: array
     minItems: 2
     maxItems: 2
@@ -62,7 +71,7 @@ properties:
 
   # -- design 3: named runs, each with its own keys (seeds optional: then name_s<seed>)
   runs:
-    description: named runs -> their run keys (over run:), plus analysis_window
+    description: named runs -> their run keys (over run:), plus analysis_window and control
     type: object
     minProperties: 1
     propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_.-]*$"}
@@ -89,6 +98,19 @@ properties:
     additionalProperties: false
     properties:
       window: {$ref: "#/$defs/window"}
+      oscillation_measure:
+        description: >-
+          what the oscillation diagram and summary.md show per cell, over its threshold (1 = the
+          threshold): strength (the 2-D Fourier test's peak strength / its 1 % threshold, per run)
+          or comparative (the contrast runs' spectrum against their equal-friction control's)
+        enum: [strength, comparative]
+        default: strength
+      band_convention:
+        description: >-
+          which band counts the band diagram and summary.md show: paper (the paper's convention:
+          S-bands at the end caps not counted) or full (every band)
+        enum: [paper, full]
+        default: paper
 
   accuracy:
     description: the settings file of the accuracy target (`snakemake accuracy`), checked only when that target runs

@@ -1,35 +1,40 @@
 """The study behind the Snakemake workflow (Snakefile, docs/study.md), one job per module.
 
-- config: study files, layering a partial file on config/sweep.yaml, the JSON schema (generated
-  run and resources parts);
-- design: the three designs (product, sweep of any axes, named runs) expanded into runs;
+- config: study files, layering a partial file on config/sweep.yaml, the study's name, the JSON
+  schema (generated run and resources parts);
+- design: the three designs (product, grid of any axes, named runs) expanded into runs; cells,
+  controls, cost and the longest-first order;
 - resources: each simulation's runtime and memory;
 - jobs: a run's config.yaml, its simulation, logs;
+- progress: how many simulations are done and the time left;
 - engine: the engine's digest and the Numba cache;
 - per_run: the analysis and figures of one run;
-- summary: runs.csv and the phase diagrams.
+- summary: runs.csv, the phase tables and diagrams, summary.md.
 
 It never imports Snakemake. Units: SI (m, s) unless a name says otherwise (``_cm``, ``_min``,
 ``_mb``, ``_kb``).
 """
 
-from .config import (DEFAULT_STUDY, SweepError, compose, default_schema_path, load_sweep_file, merge, schema,
-                     validate_sweep)
-from .design import (DERIVED_AXES, RUNTIME_KEYS, STUDY_CHECKPOINT_EVERY_REV, SWEPT_KEYS, Run, Study, axis_label,
-                     design_kind, expand_runs, format_number, phase_axes, run_config_dict, run_id, sweep_axes)
+from .config import (DEFAULT_STUDY, RESERVED_NAMES, StudyError, compose, default_schema_path, load_study_file,
+                     merge, schema, validate_study)
+from .design import (DEFAULT_NAME, DERIVED_AXES, RUNTIME_KEYS, STUDY_CHECKPOINT_EVERY_REV, Run, Study, axis_label,
+                     design_axes, design_kind, expand_runs, format_number, lpt_wall_seconds, phase_axes, run_id)
 from .engine import WARM_CONFIG, engine_source_digest, numba_marker, warm_numba_cache
 from .jobs import checkpoint_dir_for, config_text, job_threads, log_to, run_simulation, write_run_config
 from .per_run import PERFORMANCE_ATTRS, analyze_dataset, analyze_run, write_json
+from .progress import progress, progress_line
 from .resources import RESOURCE_DEFAULTS, RESOURCES, estimate_resources
-from .summary import RUNS_COLUMNS, engine_warning, runs_table, write_phase_diagrams, write_runs_csv
+from .summary import (OSCILLATION_MEASURES, RUNS_COLUMNS, band_count_table, engine_warning, oscillation_table,
+                      runs_table, write_phase_diagrams, write_runs_csv, write_summary_md)
 
 __all__ = [
-    "DEFAULT_STUDY", "DERIVED_AXES", "PERFORMANCE_ATTRS", "RESOURCES", "RESOURCE_DEFAULTS", "RUNS_COLUMNS",
-    "RUNTIME_KEYS", "STUDY_CHECKPOINT_EVERY_REV", "SWEPT_KEYS", "WARM_CONFIG", "Run", "Study", "SweepError",
-    "analyze_dataset", "analyze_run", "axis_label", "checkpoint_dir_for", "compose", "config_text",
-    "default_schema_path", "design_kind", "engine_source_digest", "engine_warning", "estimate_resources",
-    "expand_runs", "format_number", "job_threads", "load_sweep_file", "log_to", "merge", "numba_marker",
-    "phase_axes", "run_config_dict", "run_id", "run_simulation", "runs_table", "schema", "sweep_axes",
-    "validate_sweep", "warm_numba_cache", "write_json", "write_phase_diagrams", "write_run_config",
-    "write_runs_csv",
+    "DEFAULT_NAME", "DEFAULT_STUDY", "DERIVED_AXES", "OSCILLATION_MEASURES", "PERFORMANCE_ATTRS", "RESERVED_NAMES",
+    "RESOURCES", "RESOURCE_DEFAULTS", "RUNS_COLUMNS", "RUNTIME_KEYS", "STUDY_CHECKPOINT_EVERY_REV", "WARM_CONFIG",
+    "Run", "Study", "StudyError", "analyze_dataset", "analyze_run", "axis_label", "band_count_table",
+    "checkpoint_dir_for", "compose", "config_text", "default_schema_path", "design_axes", "design_kind",
+    "engine_source_digest", "engine_warning", "estimate_resources", "expand_runs", "format_number", "job_threads",
+    "load_study_file", "log_to", "lpt_wall_seconds", "merge", "numba_marker", "oscillation_table", "phase_axes",
+    "progress", "progress_line", "run_id", "run_simulation", "runs_table", "schema", "validate_study",
+    "warm_numba_cache", "write_json", "write_phase_diagrams", "write_run_config", "write_runs_csv",
+    "write_summary_md",
 ]

@@ -1,4 +1,4 @@
-"""Study files: loading, layering (a partial file on the default study) and schema validation.
+"""Study files: loading, layering (a partial file on the default study), the study's name, schema validation.
 
 A study file (config/sweep.yaml, config/smoke.yaml, ...) is checked against the JSON schema
 bandsim/schemas/study.schema.yaml, whose ``run:`` and ``resources:`` parts are generated from the
@@ -7,8 +7,12 @@ parameter tables (bandsim.params, bandsim.study.resources): every range is writt
 Layering (docs/study.md, "Partial configurations"): the configuration Snakemake gets with
 ``--configfile``/``--config`` is layered on ``base`` (default config/sweep.yaml; ``base: null`` for
 none). Mappings ``run``, ``resources`` and ``analysis`` merge key by key; any other key replaces
-the base's; and a file that names another design (drum_lengths/contrasts, sweep, runs) replaces
+the base's; and a file that names another design (drum_lengths/contrasts, grid, runs) replaces
 the base's design and seeds whole, so a study of named runs never inherits a product's lists.
+
+The study's name (its folder results/<name>/) is the configuration's own ``name``, else the stem
+of the last --configfile (config/endwalls.yaml -> endwalls), else the base's (config/sweep.yaml:
+``default``): a file layered on the default study never writes into the default study's folder.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from __future__ import annotations
 import copy
 import functools
 import json
+import re
 from importlib.resources import files
 from pathlib import Path
 
@@ -26,12 +31,17 @@ from . import resources as _resources
 
 DEFAULT_STUDY = "config/sweep.yaml"
 # the designs a study file can name (bandsim.study.design expands each); seeds go with any
-DESIGNS = {"product": ("drum_lengths", "contrasts"), "sweep": ("sweep", "phase_axes"), "runs": ("runs",)}
+DESIGNS = {"product": ("drum_lengths", "contrasts"), "grid": ("grid", "phase_axes"), "runs": ("runs",)}
 MERGED_SECTIONS = ("run", "resources", "analysis")
-RUN_EXTRA_KEYS = ("analysis_window",)  # allowed in a named run besides the run parameters
+RUN_EXTRA_KEYS = ("analysis_window", "control")  # allowed in a named run besides the run parameters
+# results/accuracy/<name>/ holds the accuracy studies (workflow/rules/accuracy.smk)
+RESERVED_NAMES = ("accuracy",)
+NAME_PATTERN = "^[A-Za-z0-9][A-Za-z0-9_-]*$"
+# keys a study file once had -> what replaced them (a clear error rather than two names for one thing)
+RENAMED_KEYS = {"sweep": "grid"}
 
 
-class SweepError(ValueError):
+class StudyError(ValueError):
     """A study file that cannot run; the message names the key (and the run, for run values)."""
 
 
@@ -52,23 +62,33 @@ def schema(schema_path=None) -> dict:
     s["properties"]["run"]["properties"] = run_props
     s["properties"]["resources"]["properties"] = _resources.schema_properties()
     named = {"type": "object", "additionalProperties": False,
-             "properties": {**run_props, "analysis_window": {"$ref": "#/$defs/window"}}}
+             "properties": {**run_props, "analysis_window": {"$ref": "#/$defs/window"},
+                            "control": {"type": "string", "description": "the named run that is this run's "
+                                        "equal-friction control (the comparative oscillation measure)"}}}
     s["properties"]["runs"]["additionalProperties"] = named
     return s
 
 
-def load_sweep_file(path) -> dict:
+def load_study_file(path) -> dict:
     """Parse a study YAML file into a dict (not yet validated)."""
     path = Path(path)
     if not path.is_file():
-        raise SweepError(f"study file {str(path)!r} does not exist")
+        raise StudyError(f"study file {str(path)!r} does not exist")
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
-        raise SweepError(f"study file {str(path)!r} is not valid YAML: {exc}") from None
+        raise StudyError(f"study file {str(path)!r} is not valid YAML: {exc}") from None
     if not isinstance(data, dict):
-        raise SweepError(f"study file {str(path)!r} must hold a mapping of keys to values")
+        raise StudyError(f"study file {str(path)!r} must hold a mapping of keys to values")
+    _check_renamed(data, str(path))
     return data
+
+
+def _check_renamed(layer: dict, where: str) -> None:
+    for old, new in RENAMED_KEYS.items():
+        if old in layer:
+            raise StudyError(f"invalid study config: {old}: (in {where}) is now called {new}: (the axes of a "
+                             f"grid design, same content); rename the key")
 
 
 def _design_kinds(config: dict) -> set[str]:
@@ -96,28 +116,34 @@ def merge(base: dict, over: dict) -> dict:
     return out
 
 
-def compose(overlay: dict, root=".", default_base: str | None = DEFAULT_STUDY) -> tuple[dict, list[Path]]:
+def compose(overlay: dict, root=".", default_base: str | None = DEFAULT_STUDY,
+            configfiles=()) -> tuple[dict, list[Path]]:
     """The study a configuration describes: ``overlay`` on its base files (resolved from ``root``).
 
+    ``configfiles``: the files the overlay was read from (Snakemake's --configfile, in order); a
+    study that names itself nowhere in the overlay takes the last one's stem as its ``name``.
     Returns (study dict with ``base: None``, the base files used, nearest first). A base file is
     layered on nothing unless it names its own ``base``."""
     overlay = json.loads(json.dumps(dict(overlay or {})))  # plain types, a copy
+    _check_renamed(overlay, "the configuration")
     chain, used = [overlay], []
     base = overlay.get("base", default_base)
     while base is not None:
         if not isinstance(base, str):
-            raise SweepError(f"invalid sweep config: base: {base!r} is not a path or null")
+            raise StudyError(f"invalid study config: base: {base!r} is not a path or null")
         path = (Path(root) / base).resolve()
         if path in used:
-            raise SweepError(f"invalid sweep config: base: the base files form a loop at {path}")
+            raise StudyError(f"invalid study config: base: the base files form a loop at {path}")
         used.append(path)
-        data = load_sweep_file(path)
+        data = load_study_file(path)
         chain.append(data)
         base = data.get("base")
     out: dict = {}
     for layer in reversed(chain):
         out = merge(out, layer)
     out["base"] = None
+    if "name" not in overlay and configfiles:
+        out["name"] = Path(list(configfiles)[-1]).stem
     return out, used
 
 
@@ -153,16 +179,25 @@ def _describe(error) -> str:
     return text
 
 
-def validate_sweep(config: dict, schema_path=None) -> dict:
+def validate_study(config: dict, schema_path=None) -> dict:
     """Check a study dict against the JSON schema; returns a copy with the schema defaults filled in.
 
-    Raises SweepError naming the offending key (e.g. ``contrasts[1]: 0 is less than or equal to the
+    Raises StudyError naming the offending key (e.g. ``contrasts[1]: 0 is less than or equal to the
     minimum of 0``). Run values are checked again, run by run, by bandsim.params.RunConfig when the
     study is expanded."""
     config = json.loads(json.dumps(config))  # deep copy, plain types
+    _check_renamed(config, "the configuration")
+    name = config.get("name")
+    if isinstance(name, str) and not re.match(NAME_PATTERN, name):
+        raise StudyError(f"invalid study config: name: {name!r} is not a folder name for results/<name>/; "
+                         "allowed: letters, digits, '_' and '-', starting with a letter or digit (a study "
+                         "without a name: key is named after its --configfile)")
     errors = sorted(_defaulting_validator(schema(schema_path)).iter_errors(config),
                     key=lambda e: [str(p) for p in e.absolute_path])
     if errors:
-        raise SweepError("invalid sweep config: " + "; ".join(_describe(e) for e in errors))
+        raise StudyError("invalid study config: " + "; ".join(_describe(e) for e in errors))
+    if name in RESERVED_NAMES:
+        raise StudyError(f"invalid study config: name: {name!r} is reserved (results/{name}/ holds the "
+                         f"{name} studies, `snakemake {name}`); give the study another name")
     return config
 

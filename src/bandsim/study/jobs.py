@@ -8,6 +8,7 @@ Units: SI. Exit statuses are the engine's (bandsim.runner.exit_status): 0 done, 
 from __future__ import annotations
 
 import contextlib
+import datetime
 import os
 import shutil
 import socket
@@ -21,6 +22,9 @@ from ..atomic import write_text
 from ..params import RunConfig
 from ..runner import StopOnSignal, exit_status, run_to_file, slurm_threads
 
+# A simulation's log opens with "started <UTC time>" and closes with "ended <UTC time>, exit
+# status N" (bandsim.study.progress reads them).
+STARTED, ENDED = "started", "ended"
 STUDY_RESUME_HINT = ("raise run.max_overlap in the study file (a runtime key: it reruns nothing else) and "
                      "run Snakemake again")
 
@@ -75,6 +79,8 @@ def run_simulation(config_path, out_path, threads: int = 1, runtime: dict | None
     out = Path(out_path)
     runtime = dict(runtime or {})
     runtime.pop("threads", None)
+    print(f"{STARTED} {_now()}", flush=True)
+    code = None
     try:
         cfg = RunConfig.from_yaml(config_path).replace(threads=int(threads), **runtime)
         ckdir = checkpoint_dir_for(cfg, out)
@@ -86,14 +92,21 @@ def run_simulation(config_path, out_path, threads: int = 1, runtime: dict | None
               f"--checkpoint-dir {ckdir}", flush=True)
         with StopOnSignal() as stop:
             ds = run_to_file(cfg, out, checkpoint_dir=ckdir, should_stop=stop, resume_hint=STUDY_RESUME_HINT)
+        print(f"wrote {out}: {ds.attrs['n_small']} small + {ds.attrs['n_large']} large grains", flush=True)
+        code = 0
     except BaseException as exc:
         code, message = exit_status(exc)
         if code is None:
             raise
         print(f"bandsim: {message}", file=sys.stderr, flush=True)
-        return code
-    print(f"wrote {out}: {ds.attrs['n_small']} small + {ds.attrs['n_large']} large grains", flush=True)
-    return 0
+    finally:
+        print(f"{ENDED} {_now()}, exit status {'none (an error, traceback below)' if code is None else code}",
+              flush=True)
+    return code
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
 
 
 @contextlib.contextmanager

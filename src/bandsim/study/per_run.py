@@ -19,21 +19,38 @@ def write_json(obj, path) -> None:
     write_text(Path(path), json.dumps(obj, indent=2, sort_keys=True) + "\n")
 
 
-def analyze_dataset(ds, window=None) -> dict:
-    """bandsim.analysis's metrics of one run; ``window`` = (first, last) revolution of the
-    oscillation tests (None: the analysis defaults, either end may be None)."""
+def run_window(ds, window=None) -> tuple[tuple | None, str]:
+    """(window, where it came from) of one run's time-resolved tests: the configured ``window``
+    (analysis.window, or a named run's analysis_window) when there is one ("config"); else the
+    run's own window before its bands merge, ``bandsim.analysis.pre_merging_window(ds)``
+    ("pre_merging"), where the analysis provides it; else None, the analysis default ("default")."""
     from .. import analysis
 
-    metrics = analysis.analyze_dataset(ds, window=None if window is None else tuple(window))
+    if window is not None:
+        return tuple(window), "config"
+    own = getattr(analysis, "pre_merging_window", None)
+    if own is not None:
+        return tuple(own(ds)), "pre_merging"
+    return None, "default"
+
+
+def analyze_dataset(ds, window=None) -> dict:
+    """bandsim.analysis's metrics of one run over its window (``run_window``: the configured
+    (first, last) revolution, else the run's own before merging, else the analysis default)."""
+    from .. import analysis
+
+    window, source = run_window(ds, window)
+    metrics = analysis.analyze_dataset(ds, window=window)
     metrics["analysis_window"] = None if window is None else list(window)
+    metrics["analysis_window_source"] = source
     return metrics
 
 
 def analyze_run(nc_path, metrics_path, series_path, spacetime_path, binary_path, delta_seg_path,
-                run: str | None = None, swept: dict | None = None, window=None) -> dict:
+                run: str | None = None, axes: dict | None = None, window=None) -> dict:
     """Metrics, Delta_seg series and the three figures of one run file.
 
-    metrics.json = the analysis's metrics (docs/analysis.md) plus ``run_id``, ``sweep`` (the
+    metrics.json = the analysis's metrics (docs/analysis.md) plus ``run_id``, ``axes`` (the
     values that make the run: drum_length m, contrast, seed for a product study) and the engine's
     wall_time_s (s), particle_steps_per_s, steps, dt (s), threads, engine_digest, complete.
     delta_seg.csv = ``delta_seg_series``. Figures: grey space-time c_s(z,t) (paper Fig. 3),
@@ -48,8 +65,8 @@ def analyze_run(nc_path, metrics_path, series_path, spacetime_path, binary_path,
     metrics = analyze_dataset(ds, window)
     name = run or Path(nc_path).parent.name
     metrics["run_id"] = name
-    metrics["sweep"] = swept or {"drum_length": metrics["drum_length"], "contrast": metrics["contrast"],
-                                 "seed": metrics["seed"]}
+    metrics["axes"] = axes or {"drum_length": metrics["drum_length"], "contrast": metrics["contrast"],
+                               "seed": metrics["seed"]}
     for key in PERFORMANCE_ATTRS:
         value = ds.attrs.get(key)
         metrics[key] = value.item() if hasattr(value, "item") else value
@@ -68,7 +85,7 @@ def analyze_run(nc_path, metrics_path, series_path, spacetime_path, binary_path,
 
 def _run_label(m: dict) -> str:
     """One-line description of a run for figure titles."""
-    contrast = m["sweep"].get("contrast", m.get("contrast"))
+    contrast = m["axes"].get("contrast", m.get("contrast"))
     c = f"{contrast:g}" if isinstance(contrast, (int, float)) else "?"
     return (f"l = {100 * m['drum_length']:g} cm, $\\mu_{{SS}}/\\mu_{{LL}}$ = {c}, "
             f"seed {m['seed']}, $N_S$ = {m['n_small']}, $N_L$ = {m['n_large']}")
