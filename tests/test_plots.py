@@ -7,7 +7,9 @@ import pytest
 
 import synthetic as syn
 from bandsim import plots
-from bandsim.analysis import delta_seg_mixed, delta_seg_series, phase_bands, phase_oscillation
+from bandsim.analysis import delta_seg_mixed, delta_seg_series
+from bandsim.study import band_count_table as phase_bands
+from bandsim.study import oscillation_table as phase_oscillation
 
 
 def _check_png(path, min_bytes=8_000):
@@ -31,6 +33,7 @@ def runs_table():
                 osc = contrast < 1 and seed <= (contrast < 0.6)
                 rows.append(dict(drum_length=length, contrast=contrast, seed=seed, oscillating=osc,
                                  oscillation_period_rotations=8.0 + seed if osc else None,
+                                 oscillation_strength=20.0 if osc else 4.0 + 4 * seed, oscillation_threshold=16.0,
                                  n_s_bands=1 + int(4 * length) // 2 + seed % 2, n_l_bands=int(4 * length) // 2 + 1))
     return pd.DataFrame(rows)
 
@@ -59,7 +62,7 @@ def test_plot_phase_oscillation(runs_table, tmp_path):
 
 
 def test_plot_phase_bands(runs_table, tmp_path):
-    table = phase_bands(runs_table)
+    table = phase_bands(runs_table, convention="full")
     path = plots.plot_phase_bands(table, tmp_path / "phase_bands.png")
     _check_png(path)
 
@@ -68,7 +71,7 @@ def test_phase_plot_with_missing_cell(runs_table, tmp_path):
     """A (length, contrast) combination without runs leaves an empty cell, not an error."""
     table = phase_oscillation(runs_table.iloc[3:])
     _check_png(plots.plot_phase_oscillation(table, tmp_path / "gap.png"))
-    assert np.isfinite(table["fraction_oscillating"]).all()
+    assert np.isfinite(table["over_threshold"]).all()
 
 
 # ---- issue 11 figures -----------------------------------------------------------------------------
@@ -110,6 +113,7 @@ def test_plot_band_tracks_and_radial_core(tmp_path):
 def test_plot_phase_bands_says_its_convention(runs_table, tmp_path):
     df = runs_table.assign(n_s_bands_paper=runs_table["n_s_bands"] - 2, n_l_bands_paper=runs_table["n_l_bands"])
     _check_png(plots.plot_phase_bands(phase_bands(df, convention="paper"), tmp_path / "paper.png"))
+    _check_png(plots.plot_phase_bands(phase_bands(df, convention="full"), tmp_path / "full.png"))
 
 
 # ---- phase diagrams over any two axes, and the end-cap layer --------------------------------------
@@ -125,7 +129,9 @@ def sweep_table():
             for seed in (1, 2):
                 left = "L" if cap < 0.3 else "S" if cap > 0.7 else "mixed"
                 rows.append(dict(mu_cap=cap, fill_fraction=fill, seed=seed, oscillating=seed == 1,
-                                 oscillation_period_rotations=6.0 if seed == 1 else None, n_s_bands=1 + seed,
+                                 oscillation_period_rotations=6.0 if seed == 1 else None,
+                                 oscillation_strength=17.0 if seed == 1 else 5.0, oscillation_threshold=16.0,
+                                 n_s_bands=1 + seed,
                                  n_l_bands=seed, cap_layer_left=left, cap_layer_right="mixed" if seed == 1 else left,
                                  cap_s_share_left=0.2 + 0.6 * cap, cap_s_share_right=0.5, cap_s_share_bed=0.5))
     return pd.DataFrame(rows)
@@ -166,7 +172,8 @@ def test_phase_plots_over_other_axes(sweep_table, tmp_path, monkeypatch):
     figs = _figures(monkeypatch)
     axes = ("mu_cap", "fill_fraction")
     _check_png(plots.plot_phase_oscillation(phase_oscillation(sweep_table, axes=axes), tmp_path / "o.png", axes=axes))
-    _check_png(plots.plot_phase_bands(phase_bands(sweep_table, axes=axes), tmp_path / "b.png", axes=axes))
+    _check_png(plots.plot_phase_bands(phase_bands(sweep_table, axes=axes, convention="full"), tmp_path / "b.png",
+                                      axes=axes))
     _check_png(plots.plot_phase_cap_layer(phase_cap_layer(sweep_table, axes=axes), tmp_path / "c.png", axes=axes))
     assert len(figs) == 3
     for fig, n_maps in zip(figs, (1, 2, 1)):
@@ -206,6 +213,23 @@ def test_default_phase_plots_keep_length_and_contrast_labels(runs_table, tmp_pat
     plots.plot_phase_oscillation(phase_oscillation(runs_table), tmp_path / "o.png")
     xs, ys, bars = _labels(figs[-1])
     assert xs == ["drum length l (cm)"] and ys[0].startswith("friction contrast") and ys[0].endswith("(dimensionless)")
-    assert bars == ["fraction of seeds oscillating (dimensionless)"]
+    assert bars == ["measure / its threshold (dimensionless; line: 1, the threshold)"]
     heat = [ax for ax in figs[-1].axes if ax.images][0]
     assert [t.get_text() for t in heat.get_xticklabels()] == ["40", "80", "160"]
+
+
+def test_phase_plots_show_whole_bands_per_seed_and_mark_the_threshold(runs_table, tmp_path, monkeypatch):
+    figs = _figures(monkeypatch)
+    plots.plot_phase_bands(phase_bands(runs_table, convention="full"), tmp_path / "b.png")
+    texts = [t.get_text() for ax in figs[-1].axes for t in ax.texts]
+    counts = [t for t in texts if t.lstrip("-").isdigit()]
+    assert len(counts) == 2 * 9 * 3  # two panels, nine cells, one column per seed
+    assert not any("." in t for t in texts if t[:1].isdigit())  # whole bands only
+    assert {"s0", "s1", "s2"} <= set(texts)
+    plots.plot_phase_oscillation(phase_oscillation(runs_table), tmp_path / "o.png")
+    heat = [ax for ax in figs[-1].axes if ax.images][0]
+    outlined = [p for p in heat.patches if p.get_linewidth() >= 3]
+    # at contrast 0.5 seeds 0 and 1 oscillate (20 / 16), seed 2 does not: median above 1 in 3 cells
+    assert len(outlined) == 3
+    labels = [t.get_text() for t in heat.texts]
+    assert sum("above threshold" in t for t in labels) == 3 and any("median 0.75" in t for t in labels)  # a near miss shows

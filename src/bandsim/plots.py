@@ -158,6 +158,7 @@ PHASE_AXIS_LABELS = {
     "stiffness_scale": ("stiffness scale s", "dimensionless", 1.0),
     "caps_rotate": ("end caps turn with the cylinder", "true/false", None),
     "seed": ("random seed of the filling", "-", None),
+    "friction_solver": ("tangential friction law", "implicit / explicit", None),
 }
 
 
@@ -240,51 +241,134 @@ def _over(axes) -> str:
     return "" if tuple(axes) == ("drum_length", "contrast") else f" over {axes[0]} x {axes[1]}"
 
 
+# A measure over its threshold: blue below 1, white at 1 (the threshold), red above.
+OVER_THRESHOLD_CMAP = LinearSegmentedColormap.from_list("over_threshold", [LARGE_COLOUR, "white", "#c0392b"])
+
+
 def plot_phase_oscillation(table, path, title: str | None = None, axes=("drum_length", "contrast")) -> Path:
-    """Heat map of the fraction of seeds oscillating over the two ``axes`` (x, y; default drum
-    length x contrast, each labelled with its name and unit); cells annotated with the fraction,
-    the median period (rev) and the number of seeds."""
+    """Heat map of an oscillation measure over its threshold (``over_threshold``: 1 = the
+    threshold; bandsim.study.oscillation_table) over the two ``axes`` (x, y; default drum length x
+    contrast, each labelled with its name and unit). White at 1, blue below, red above, so a
+    near miss shows; cells at or above the threshold (``above_threshold``) are outlined. Each
+    cell is annotated with its value (its interval, where the measure has one), each seed's value
+    (where the measure is per run), the median period of the runs the detector calls
+    oscillating and the number of seeds."""
     axes = _phase_axes(table, axes)
 
     def label(row):
+        value = row.over_threshold
+        text = f"{value:.2f}" if np.isfinite(value) else "no control"
+        by_seed = getattr(row, "over_threshold_by_seed", "")
+        per_run = isinstance(by_seed, str) and bool(by_seed)
+        if per_run and np.isfinite(value):
+            text = f"median {text}"
+        low, high = getattr(row, "over_threshold_low", None), getattr(row, "over_threshold_high", None)
+        if low is not None and high is not None and np.isfinite(low) and np.isfinite(high):
+            text += f" [{low:.2f}, {high:.2f}]"
+        if per_run:
+            text += "\n" + by_seed.replace(":", " ").replace(", ", " | ")
         period = row.median_period_rotations
-        p = f"T={period:.3g} rev" if np.isfinite(period) else "T: -"
-        return f"{row.fraction_oscillating:.2f}\n{p}\nn={row.n_seeds}"
+        if np.isfinite(period):
+            text += f"\nT = {period:.3g} rev"
+        return text + f"\nn = {row.n_seeds}" + ("\nabove threshold" if bool(row.above_threshold) else "")
 
-    fig = _figure(7.0, 5.0)
+    values = np.asarray(table["over_threshold"], dtype=float)
+    top = max(2.0, float(np.nanmax(values)) * 1.05) if np.isfinite(values).any() else 2.0
+    norm = TwoSlopeNorm(vmin=0.0, vcenter=1.0, vmax=top)
+    fig = _figure(8.0, 5.5)
     ax = fig.add_subplot()
-    _heatmap(ax, fig, table, "fraction_oscillating", "fraction of seeds oscillating (dimensionless)", 0, 1, "magma",
-             label, axes=axes)
-    ax.set_title(title or f"oscillating bands: fraction of seeds{_over(axes)}")
+    _, cbar = _heatmap(ax, fig, table, "over_threshold",
+                       "measure / its threshold (dimensionless; line: 1, the threshold)",
+                       cmap=OVER_THRESHOLD_CMAP, annotate=label, axes=axes, fontsize=7.5, norm=norm)
+    cbar.ax.axhline(1.0, color="k", lw=1.5)
+    _, xs, ys = _grid(table, "over_threshold", axes)
+    above = {(r[axes[0]], r[axes[1]]) for r in table.to_dict("records") if bool(r["above_threshold"])}
+    for i, yv in enumerate(ys):
+        for j, xv in enumerate(xs):
+            if (xv, yv) in above:
+                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="k", lw=3))
+    ax.set_title(title or f"oscillation over its threshold{_over(axes)} (outlined: at or above it)", fontsize=9)
     return _save(fig, path)
 
 
-def plot_phase_bands(table, path, title: str | None = None, convention: str | None = None,
-                     axes=("drum_length", "contrast")) -> Path:
-    """Heat maps of the median numbers of S-bands and of L-bands over the two ``axes`` (x, y;
-    default drum length x contrast); cells annotated with median [min-max] and the number of
-    seeds. The title says which counting convention the table holds: ``convention`` ("full" or
-    "paper"), else the table's ``attrs["convention"]`` (set by ``phase_bands``), else "full"."""
+def _seed_counts(text) -> list[tuple[str, float]]:
+    """[(seed label, count)] from a ``s1:3, s2:2`` cell of bandsim.study.band_count_table ('-': NaN)."""
+    out = []
+    for part in str(text).split(","):
+        if ":" in part:
+            seed, value = part.strip().split(":", 1)
+            out.append((seed, float(value) if value.strip() not in ("-", "") else np.nan))
+    return out
+
+
+def plot_phase_bands(table, path, title: str | None = None, axes=("drum_length", "contrast")) -> Path:
+    """Band counts as integers over the two ``axes`` (x, y; default drum length x contrast): one
+    panel for the L-bands and one for the S-bands; each cell is split into one column per seed,
+    coloured by that seed's count on a scale of whole bands and labelled with it (from
+    ``n_l_bands_by_seed`` / ``n_s_bands_by_seed`` of bandsim.study.band_count_table). The title
+    says which counting convention the table holds (``table.attrs["convention"]``)."""
     axes = _phase_axes(table, axes)
-    convention = convention or table.attrs.get("convention", "full")
-    if convention not in ("full", "paper"):
-        raise ValueError(f"convention = {convention!r}; allowed: 'full', 'paper'")
+    x, y = axes
+    convention = table.attrs.get("convention", "paper")
     what = ("paper's convention: S-bands at the end caps not counted" if convention == "paper"
             else "every band counted, those at the end caps included")
-    fig = _figure(12.0, 5.0)
-    fig.subplots_adjust(top=0.82, wspace=0.3)  # room for the two-line suptitle above the panel titles
-    for k, species in enumerate(("s", "l")):
+    xs = np.array(sorted(table[x].unique(), key=_sort_key))
+    ys = np.array(sorted(table[y].unique(), key=_sort_key))
+    fig = _figure(12.0, 5.5)
+    fig.subplots_adjust(top=0.80, wspace=0.3)
+    for k, species in enumerate(("l", "s")):
         ax = fig.add_subplot(1, 2, k + 1)
-
-        def label(row, sp=species):
-            med, lo, hi = (getattr(row, f"n_{sp}_bands_{q}") for q in ("median", "min", "max"))
-            return f"{med:g} [{lo:g}-{hi:g}]\nn={row.n_seeds}"
-
-        _heatmap(ax, fig, table, f"n_{species}_bands_median", f"median number of {species.upper()}-bands (bands)",
-                 cmap="viridis", annotate=label, axes=axes)
-        ax.set_title(f"final {species.upper()}-bands (median over seeds)")
-    fig.suptitle((title or f"number of bands in the final state{_over(axes)}") + f"\n({what})")
+        cells = {(r[x], r[y]): _seed_counts(r[f"n_{species}_bands_by_seed"]) for r in table.to_dict("records")}
+        width = max([len(c) for c in cells.values()] + [1])
+        image = np.full((ys.size, xs.size * width), np.nan)
+        for (xv, yv), counts in cells.items():
+            i, j = int(np.flatnonzero(ys == yv)[0]), int(np.flatnonzero(xs == xv)[0])
+            for c in range(width):
+                if counts:
+                    image[i, j * width + c] = counts[c * len(counts) // width][1]
+        top = int(np.nanmax(image)) if np.isfinite(image).any() else 1
+        cmap = ListedColormap([_band_colour(n, top) for n in range(top + 1)])
+        norm = BoundaryNorm(np.arange(-0.5, top + 1.5), cmap.N)
+        shown = ax.imshow(image, origin="lower", aspect="auto", cmap=cmap, norm=norm,
+                          extent=(-0.5, xs.size - 0.5, -0.5, ys.size - 0.5))
+        for (xv, yv), counts in cells.items():
+            i, j = int(np.flatnonzero(ys == yv)[0]), int(np.flatnonzero(xs == xv)[0])
+            for c, (seed, n) in enumerate(counts):
+                cx = j - 0.5 + (c + 0.5) / len(counts)
+                colour = _text_colour(shown, n)
+                ax.text(cx, i + 0.08, "-" if not np.isfinite(n) else f"{int(n)}", ha="center", va="center",
+                        fontsize=11, color=colour, fontweight="bold")
+                ax.text(cx, i - 0.25, seed, ha="center", va="center", fontsize=7, color=colour)
+                if c:
+                    ax.plot([j - 0.5 + c / len(counts)] * 2, [i - 0.5, i + 0.5], color="white", lw=0.8)
+        for i, yv in enumerate(ys):
+            for j, xv in enumerate(xs):
+                if (xv, yv) not in cells:
+                    ax.text(j, i, "no runs", ha="center", va="center", fontsize=7, color="0.5")
+        for pos in np.arange(0.5, xs.size - 0.5):
+            ax.axvline(pos, color="k", lw=1.5)
+        for pos in np.arange(0.5, ys.size - 0.5):
+            ax.axhline(pos, color="k", lw=1.5)
+        ax.set_xticks(range(xs.size), _tick_labels(x, xs))
+        ax.set_yticks(range(ys.size), _tick_labels(y, ys))
+        ax.set_xlabel(phase_axis_label(x))
+        ax.set_ylabel(phase_axis_label(y))
+        cbar = fig.colorbar(shown, ax=ax, ticks=range(top + 1))
+        cbar.set_label(f"{species.upper()}-bands in the final state (bands, whole numbers)")
+        ax.set_title(f"{species.upper()}-bands, each seed (s1, s2, ...) in its own column")
+    fig.suptitle((title or f"number of bands in the final state{_over(axes)}") + f"\n({what})", fontsize=10)
     return _save(fig, path)
+
+
+def _sort_key(value):
+    return (0, float(value)) if isinstance(value, (int, float, np.integer, np.floating)) else (1, str(value))
+
+
+def _band_colour(n: int, top: int):
+    """The colour of a count of n bands on a scale from 0 to ``top`` (viridis, one colour per count)."""
+    from matplotlib import colormaps
+
+    return colormaps["viridis"](n / max(top, 1))
 
 
 def plot_phase_cap_layer(table, path, title: str | None = None, axes=("drum_length", "contrast")) -> Path:
