@@ -1,8 +1,8 @@
-# The paper's runs A, B and C at full size (Taberlet, Losert & Richard 2004; issue 11), for a cluster:
+# The paper's runs A, B and C at full size (Taberlet, Losert & Richard 2004), for a cluster:
 #   snakemake -n --configfile config/paper.yaml                          # lists A, B, C with runtime and mem_mb
 #   snakemake --executor slurm --profile profiles/slurm --configfile config/paper.yaml
 # Named runs (design `runs:`): each run is run: below plus its own keys. Its folder is
-# results/runs/<name>/. The engine's defaults are the paper's values (radii, density, k0, gamma0,
+# results/paper/runs/<name>/. The engine's defaults are the paper's values (radii, density, k0, gamma0,
 # gamma_t, rotation 0.5 rev/s); what the paper states is repeated here to be explicit.
 #
 # Cost (bandsim.study.estimate_resources at 6e6 particle-steps/s per thread, safety factor 2):
@@ -10,7 +10,7 @@
 #      7.9e11 particle-steps, ~4.6 h on 8 threads (runtime asked: 548 min), 1245 MB
 #   B, C: 11,600 S + 1,450 L = 13,050 grains, 1.97e11 particle-steps each, ~2.3 h on 4 threads
 #      (runtime asked: 274 min), 1057 MB
-# The overlap bound is derived from the drum (max_overlap: null -> 0.62 of R_S here; issue 11).
+# The overlap bound is derived from the drum (max_overlap: null -> 0.62 of R_S here).
 # Every run checkpoints every 5 revolutions (the study's default), so a stop or a time limit
 # loses at most 5 revolutions: rerun and it resumes.
 base: null
@@ -43,14 +43,15 @@ runs:
     mu_sl: 0.6
     mu_sw: 0.6
     mu_lw: 0.6
-  C:                        # as B, mu_SS = 0.3, mu_LL = 0.6, walls 0.5, mu_SL the mean: oscillating bands
+  C:                        # as B, mu_SS = 0.3, mu_LL = 0.6, walls 0.5, mu_SL the mean: the paper's oscillating case
     drum_length: 0.40
     mu_ss: 0.3
     mu_ll: 0.6
     mu_sl: null             # (mu_ss + mu_ll) / 2 = 0.45
     mu_sw: 0.5
     mu_lw: 0.5
-    analysis_window: [10, 75]   # revolutions: the oscillation before the S-bands merge (paper: 40-110)
+    control: B              # the equal-friction control of the comparative oscillation measure
+    # no analysis_window: each run's own window before its bands merge (bandsim.analysis)
 
 resources:
   throughput_per_thread: 6.0e+6
