@@ -7,7 +7,7 @@
    intact;
 2. a dry run of the default study (config/sweep.yaml) lists one simulate job per run, each with
    the priority that starts the longest first; every shipped study file dry-runs;
-3. bad sweep files are refused before any job, with a message naming the key;
+3. bad study files are refused before any job, with a message naming the key;
 4. adding a seed reruns only the new simulations, changing a physics key reruns them all,
    changing threads or resources reruns nothing (dry runs on the finished smoke study);
 5. dry runs through the SLURM profiles parse them (partition and estimated resources show);
@@ -38,7 +38,7 @@ from bandsim.params import RunConfig
 
 pytestmark = NEEDS_SNAKEMAKE
 
-SMOKE_TIMEOUT_S = 420  # the smoke study takes ~1.5 min here; a hang must fail, not wait
+SMOKE_TIMEOUT_S = int(os.environ.get("BANDSIM_SMOKE_TIMEOUT_S", "420"))  # ~1.5 min here when idle; a hang must fail
 SMOKE_CORES = os.environ.get("BANDSIM_SMOKE_CORES", "2")  # 1 on a machine that is busy
 
 METRIC_KEYS = {
@@ -46,7 +46,7 @@ METRIC_KEYS = {
     "delta_seg_mixed", "n_s_bands", "n_l_bands", "wall_bands", "band_min_width", "oscillating",
     "oscillation_period_rotations", "oscillation_strength", "oscillation_threshold",
     "radial_segregation", "drum_length", "rotation_rate", "n_small", "n_large", "seed", "mu_ss",
-    "mu_ll", "contrast", "params", "analysis", "run_id", "sweep", "wall_time_s",
+    "mu_ll", "contrast", "params", "analysis", "run_id", "axes", "wall_time_s",
     "particle_steps_per_s", "steps", "dt", "threads",
 }
 PHASE_OSC_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs", "n_oscillating", "measure", "over_threshold",
@@ -83,8 +83,8 @@ def test_smoke_study_outputs(smoke):
         ["smoke"], ["first", "second", "smoke"])  # nothing outside the study's folder but the shared cache
     assert sorted(p.name for p in results.iterdir()) == ["benchmarks", "logs", "report.html", "runs", "summary"]
     n = len(st.ids)
-    sweep = st.config
-    assert n == len(sweep["drum_lengths"]) * len(sweep["contrasts"]) * len(sweep["seeds"]) == 8
+    spec = st.config
+    assert n == len(spec["drum_lengths"]) * len(spec["contrasts"]) * len(spec["seeds"]) == 8
 
     # the Numba cache was compiled once, before any simulation started; its marker names the engine
     assert (root / study.numba_marker()).is_file()
@@ -93,8 +93,8 @@ def test_smoke_study_outputs(smoke):
     runs = pd.read_csv(results / "summary" / "runs.csv")
     assert list(runs.columns) == study.RUNS_COLUMNS
     assert len(runs) == n and set(runs["run_id"]) == set(st.ids)
-    assert set(runs["drum_length"]) == set(sweep["drum_lengths"])
-    assert set(runs["contrast"]) == set(sweep["contrasts"]) and set(runs["seed"]) == set(sweep["seeds"])
+    assert set(runs["drum_length"]) == set(spec["drum_lengths"])
+    assert set(runs["contrast"]) == set(spec["contrasts"]) and set(runs["seed"]) == set(spec["seeds"])
     assert np.allclose(runs["mu_ss"], runs["contrast"] * runs["mu_ll"])
     assert (runs["n_grains"] == runs["n_small"] + runs["n_large"]).all() and (runs["n_grains"] > 200).all()
     assert runs["rotations"].between(1.99, 2.01).all()
@@ -105,12 +105,12 @@ def test_smoke_study_outputs(smoke):
     # a mixed bed (the tiny smoke runs) has no wall band: empty cells
     assert set(runs["wall_band_left"].dropna()) <= {"S", "L"} and set(runs["wall_band_right"].dropna()) <= {"S", "L"}
 
-    cells = len(sweep["drum_lengths"]) * len(sweep["contrasts"])
+    cells = len(spec["drum_lengths"]) * len(spec["contrasts"])
     osc = pd.read_csv(results / "summary" / "phase_oscillation.csv")
     bands = pd.read_csv(results / "summary" / "phase_bands.csv")
     assert list(osc.columns) == PHASE_OSC_COLUMNS and list(bands.columns) == PHASE_BAND_COLUMNS
     assert len(osc) == len(bands) == cells
-    assert (osc["n_seeds"] == len(sweep["seeds"])).all() and (bands["n_runs"] == len(sweep["seeds"])).all()
+    assert (osc["n_seeds"] == len(spec["seeds"])).all() and (bands["n_runs"] == len(spec["seeds"])).all()
 
     caps = pd.read_csv(results / "summary" / "phase_cap_layer.csv")
     assert list(caps.columns) == PHASE_CAP_COLUMNS and len(caps) == cells
@@ -218,11 +218,11 @@ def test_two_studies_leave_each_others_folders_intact(smoke):
 # ---- 2. the default study -----------------------------------------------------------------------
 def test_default_study_dry_run_lists_every_run(tmp_path):
     root = copy_workflow(tmp_path / "wf")
-    sweep = yaml.safe_load((root / "config" / "sweep.yaml").read_text())
+    spec = yaml.safe_load((root / "config" / "sweep.yaml").read_text())
     expected = {study.run_id(length, c, s)
-                for length in sweep["drum_lengths"] for c in sweep["contrasts"] for s in sweep["seeds"]}
-    assert len(sweep["drum_lengths"]) >= 3 and len(sweep["seeds"]) >= 2
-    assert len(sweep["contrasts"]) >= 3 and 1.0 in sweep["contrasts"] and len(expected) >= 18
+                for length in spec["drum_lengths"] for c in spec["contrasts"] for s in spec["seeds"]}
+    assert len(spec["drum_lengths"]) >= 3 and len(spec["seeds"]) >= 2
+    assert len(spec["contrasts"]) >= 3 and 1.0 in spec["contrasts"] and len(expected) >= 18
     # a marker of another engine (and a results folder) from an earlier study must survive parsing
     stale = root / "results" / ".numba_cache.0123456789abcdef.done"
     stale.parent.mkdir()
@@ -283,10 +283,10 @@ def test_partial_configfile_is_layered_on_the_default_study(tmp_path):
     run keys stay (they used to fall back to the engine's defaults: another dt, mu_LL, slices)."""
     root = copy_workflow(tmp_path / "wf")
     write_yaml({"seeds": [7], "run": {"revolutions": 3}}, root / "config" / "partial.yaml")
-    sweep = yaml.safe_load((root / "config" / "sweep.yaml").read_text())
-    default = sweep["run"]
-    length_cm = round(100 * sweep["drum_lengths"][0])
-    target = f"results/partial/runs/L{length_cm}cm_c{sweep['contrasts'][0]:.2f}_s7/config.yaml"
+    spec = yaml.safe_load((root / "config" / "sweep.yaml").read_text())
+    default = spec["run"]
+    length_cm = round(100 * spec["drum_lengths"][0])
+    target = f"results/partial/runs/L{length_cm}cm_c{spec['contrasts'][0]:.2f}_s7/config.yaml"
     rc, out = snakemake([target, "--cores", "1", "--configfile", "config/partial.yaml"], root)
     assert rc == 0, out[-4000:]
     assert "layered on" in out and "sweep.yaml" in out
@@ -298,7 +298,7 @@ def test_partial_configfile_is_layered_on_the_default_study(tmp_path):
     assert cfg["dt_fraction"] == default["dt_fraction"] and cfg["mu_ll"] == default["mu_ll"]
     assert cfg["slice_width"] == default["slice_width"] and cfg["revolutions"] == 3
     assert cfg["seed"] == 7 and cfg["drum_radius"] == default["drum_radius"]
-    assert cfg["drum_length"] == sweep["drum_lengths"][0]
+    assert cfg["drum_length"] == spec["drum_lengths"][0]
 
 
 def test_broken_accuracy_settings_stop_only_the_accuracy_target(tmp_path):
@@ -311,7 +311,7 @@ def test_broken_accuracy_settings_stop_only_the_accuracy_target(tmp_path):
     assert rc != 0 and "invalid accuracy settings" in out and "bogus" in out, out[-3000:]
 
 
-def test_sweep_of_other_keys_dry_runs(tmp_path):
+def test_grid_of_other_keys_dry_runs(tmp_path):
     root = copy_workflow(tmp_path / "wf")
     st = study.Study.from_file(root / "config" / "endwalls.yaml")
     seeds = yaml.safe_load((root / "config" / "endwalls.yaml").read_text())["seeds"]
@@ -341,7 +341,7 @@ def test_study_files_for_the_long_runs_dry_run(tmp_path):
     assert not (root / "results").exists()
 
 
-# ---- 3. bad sweep files ---------------------------------------------------------------------------
+# ---- 3. bad study files ----------------------------------------------------------------------------
 def _set(key, value):
     return lambda c: c.__setitem__(key, value)
 
@@ -350,7 +350,7 @@ def _set_run(key, value):
     return lambda c: c["run"].__setitem__(key, value)
 
 
-BAD_SWEEPS = {  # case: (change to config/smoke.yaml, text the message must contain)
+BAD_STUDIES = {  # case: (change to config/smoke.yaml, text the message must contain)
     "unknown_key": (_set("colour", "red"), "'colour' was unexpected"),
     "unknown_run_key": (_set_run("fill_fration", 0.3), "'fill_fration' was unexpected"),
     "design_key_in_run": (_set_run("seed", 3), "run.seed is set by the design (seeds)"),
@@ -373,11 +373,11 @@ BAD_SWEEPS = {  # case: (change to config/smoke.yaml, text the message must cont
 
 @pytest.fixture(scope="module")
 def bad_dry_runs(tmp_path_factory):
-    """Every bad sweep of BAD_SWEEPS dry-run at once in one copy: {case: (rc, output)}; and the root."""
+    """Every bad study of BAD_STUDIES dry-run at once in one copy: {case: (rc, output)}; and the root."""
     root = copy_workflow(tmp_path_factory.mktemp("bad"))
     base = yaml.safe_load((root / "config" / "smoke.yaml").read_text())
     calls = {}
-    for case, (change, _) in BAD_SWEEPS.items():
+    for case, (change, _) in BAD_STUDIES.items():
         data = copy.deepcopy(base)
         change(data)
         write_yaml(data, root / "config" / f"bad_{case}.yaml")
@@ -385,12 +385,12 @@ def bad_dry_runs(tmp_path_factory):
     return root, run_all(calls, root)
 
 
-@pytest.mark.parametrize("case", sorted(BAD_SWEEPS))
-def test_bad_sweep_is_refused_before_any_job(bad_dry_runs, case):
+@pytest.mark.parametrize("case", sorted(BAD_STUDIES))
+def test_bad_study_is_refused_before_any_job(bad_dry_runs, case):
     root, results = bad_dry_runs
     rc, out = results[case]
     assert rc != 0, out[-3000:]
-    assert BAD_SWEEPS[case][1] in out, out[-3000:]
+    assert BAD_STUDIES[case][1] in out, out[-3000:]
     assert "Job stats" not in out and "Building DAG" not in out
     assert not (root / "results").exists()
 
