@@ -627,6 +627,7 @@ def test_comparative_measure_is_a_named_choice(monkeypatch, tmp_path):
                         [str(files["L20cm_c1.00_s1"]), str(files["L20cm_c1.00_s2"])])
     control = table.set_index(["drum_length", "contrast"]).loc[(0.2, 1.0)]
     assert np.isnan(control["over_threshold"]) and not control["above_threshold"]  # no control of its own
+    assert control["is_control"] and not cell["is_control"]
     assert len(calls) == 2  # one comparison per contrast cell
 
 

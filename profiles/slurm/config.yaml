@@ -1,7 +1,7 @@
 # Snakemake profile for a SLURM cluster (snakemake-executor-plugin-slurm):
 #   snakemake --executor slurm --profile profiles/slurm            (executor is also set below)
 # Set slurm_partition (and, if your site needs one, slurm_account) below before the first run.
-# Each simulation is one SLURM job with --cpus-per-task = run.threads of the sweep file, and
+# Each simulation is one SLURM job with --cpus-per-task = run.threads of the study file, and
 # --time / --mem from the rule's runtime (min) and mem_mb, estimated from grains x steps /
 # throughput (config/sweep.yaml, resources:). Inside the job the run uses SLURM_CPUS_PER_TASK
 # threads. See docs/study.md.

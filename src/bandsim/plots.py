@@ -257,7 +257,7 @@ def plot_phase_oscillation(table, path, title: str | None = None, axes=("drum_le
 
     def label(row):
         value = row.over_threshold
-        text = f"{value:.2f}" if np.isfinite(value) else "no control"
+        text = f"{value:.2f}" if np.isfinite(value) else ("control" if getattr(row, "is_control", False) else "no control")
         by_seed = getattr(row, "over_threshold_by_seed", "")
         per_run = isinstance(by_seed, str) and bool(by_seed)
         if per_run and np.isfinite(value):

@@ -34,8 +34,12 @@ DEFAULT_STUDY = "config/sweep.yaml"
 DESIGNS = {"product": ("drum_lengths", "contrasts"), "grid": ("grid", "phase_axes"), "runs": ("runs",)}
 MERGED_SECTIONS = ("run", "resources", "analysis")
 RUN_EXTRA_KEYS = ("analysis_window", "control")  # allowed in a named run besides the run parameters
-# results/accuracy/<name>/ holds the accuracy studies (workflow/rules/accuracy.smk)
-RESERVED_NAMES = ("accuracy",)
+# folders of results/ that other tools write: no study may take their name
+RESERVED_NAMES = {
+    "accuracy": "the accuracy studies, `snakemake accuracy`",
+    "crosscheck": "benchmarks/lammps/crosscheck.py",
+    "lammps": "benchmarks/lammps/",
+}
 NAME_PATTERN = "^[A-Za-z0-9][A-Za-z0-9_-]*$"
 # keys a study file once had -> what replaced them (a clear error rather than two names for one thing)
 RENAMED_KEYS = {"sweep": "grid"}
@@ -197,7 +201,7 @@ def validate_study(config: dict, schema_path=None) -> dict:
     if errors:
         raise StudyError("invalid study config: " + "; ".join(_describe(e) for e in errors))
     if name in RESERVED_NAMES:
-        raise StudyError(f"invalid study config: name: {name!r} is reserved (results/{name}/ holds the "
-                         f"{name} studies, `snakemake {name}`); give the study another name")
+        raise StudyError(f"invalid study config: name: {name!r} is reserved (results/{name}/ holds the output "
+                         f"of {RESERVED_NAMES[name]}); give the study another name")
     return config
 

@@ -181,7 +181,7 @@ def oscillation_table(df, axes=DEFAULT_PHASE_AXES, measure: str = "strength", co
     """One row per cell of ``axes``: the oscillation measure over its threshold.
 
     Columns: the axes; n_seeds, n_runs; n_oscillating (the detector's calls, run by run);
-    measure (its name); over_threshold (the cell's value, 1 = the threshold), over_threshold_low
+    measure (its name); is_control (the cell is another's equal-friction control); over_threshold (the cell's value, 1 = the threshold), over_threshold_low
     and _high (its interval, where the measure has one), over_threshold_by_seed (``s1:0.34,
     s2:0.44``, where the measure is per run); above_threshold; p_value; median_period_rotations
     (rev, over the oscillating runs); window_from_rev_min / _max, window_to_rev_min / _max (rev:
@@ -192,6 +192,7 @@ def oscillation_table(df, axes=DEFAULT_PHASE_AXES, measure: str = "strength", co
     axes = _axes(df, axes)
     fn, _ = _measure(measure)
     rows, per_run = [], {}
+    control_ids = {c for ids in (controls or {}).values() for c in ids}
     for key, cell in df.groupby(axes, sort=True):
         key = key if isinstance(key, tuple) else (key,)
         cell = cell.sort_values("seed", kind="stable")
@@ -209,6 +210,7 @@ def oscillation_table(df, axes=DEFAULT_PHASE_AXES, measure: str = "strength", co
             **dict(zip(axes, key)),
             "n_seeds": int(cell["seed"].nunique()), "n_runs": int(len(cell)),
             "n_oscillating": int(oscillating.sum()), "measure": measure,
+            "is_control": bool("run_id" in cell and set(cell["run_id"]) & control_ids),
             "over_threshold": m["value"], "over_threshold_low": m["low"], "over_threshold_high": m["high"],
             "over_threshold_by_seed": _by_seed(cell["seed"], m["per_run"], lambda v: f"{v:.2f}") if m["per_run"] else "",
             "above_threshold": m["above"], "p_value": m["p_value"],
@@ -395,7 +397,7 @@ def summary_markdown(df, cell_axes, name: str, measure: str = "strength", band_c
             if o["over_threshold_low"] is not None and math.isfinite(o["over_threshold_low"]):
                 value += f" [{o['over_threshold_low']:.2f}, {o['over_threshold_high']:.2f}]"
         else:
-            value = "- (no control)"
+            value = "- (a control)" if o["is_control"] else "- (no control)"
         lines.append("| " + " | ".join(_axis_text(a, v) for a, v in zip(cell_axes, key))
                      + f" | {b['n_seeds']} | {'; '.join(pattern)} | {value} | {_cap_calls(cell)} |")
     return "\n".join(lines) + "\n"
