@@ -1,5 +1,5 @@
 # Smoke study: the whole pipeline on tiny runs, a few minutes on 2 cores (tests/test_workflow.py).
-#   snakemake --cores 2 --configfile config/smoke.yaml
+#   snakemake --cores 2 --configfile config/smoke.yaml      (into results/smoke/)
 # It stands alone (base: null: not layered on config/sweep.yaml), so every key it needs is here.
 # 2 lengths x 2 contrasts x 2 seeds = 8 runs of 287 and 459 grains, 2 revolutions each
 # (~25,000 steps per revolution at dt_fraction 15): ~2.2e8 particle-steps in all (2 s of settling assumed), ~40 s of

@@ -124,7 +124,7 @@ def test_smoke_study_outputs(smoke):
         assert (bands[col] == bands[col].round()).all(), col  # whole bands, never a fractional median
     assert bands["n_s_bands_by_seed"].str.fullmatch(r"s1:\d+, s2:\d+").all()
     md = (results / "summary" / "summary.md").read_text()
-    assert md.startswith("# Study smoke: 8 runs, 4 cells") and md.count("\n| ") == cells + 1  # header + one row per cell
+    assert md.startswith("# Study smoke: 8 runs, 4 cells") and md.count("\n| ") == cells + 2  # header, rule, a row per cell
     assert "paper's convention" in md and "1 % threshold" in md
 
     pngs = [results / "summary" / f"{name}.png" for name in ("phase_oscillation", "phase_bands", "phase_cap_layer")]
@@ -400,6 +400,7 @@ def test_bad_study_is_refused_before_any_job(bad_dry_runs, case):
 def test_rerun_only_what_changed(smoke):
     root, st, _ = smoke
     base = yaml.safe_load((root / "config" / "smoke.yaml").read_text())
+    base["name"] = "smoke"  # changes of the smoke study itself, in its folder
     new_seed = max(base["seeds"]) + 1
     plus_seed = copy.deepcopy(base)
     plus_seed["seeds"].append(new_seed)
