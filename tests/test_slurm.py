@@ -10,6 +10,7 @@ every daemon it started (scripts/slurm-down.sh). Every step has a hard timeout.
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 from pathlib import Path
@@ -23,7 +24,8 @@ from wfhelpers import REPO, copy_workflow, snakemake, write_yaml
 pytestmark = pytest.mark.slurm
 
 UP_TIMEOUT_S = 600  # includes apt-get on a fresh machine
-SLURM_STUDY_TIMEOUT_S = 1200
+LOCAL_STUDY_TIMEOUT_S = int(os.environ.get("BANDSIM_SMOKE_TIMEOUT_S", "600"))  # more on a loaded machine
+SLURM_STUDY_TIMEOUT_S = max(1200, LOCAL_STUDY_TIMEOUT_S)
 # columns that measure the machine, not the physics
 TIMING = ["wall_time_s", "particle_steps_per_s"]
 
@@ -53,7 +55,7 @@ def _job_ids(root: Path, rule: str) -> dict[str, str]:
 
 def test_smoke_study_on_slurm_equals_local_run(cluster, tmp_path):
     local = copy_workflow(tmp_path / "local")
-    rc, out = snakemake(["--cores", "2", "--configfile", "config/smoke.yaml"], local, 600)
+    rc, out = snakemake(["--cores", "2", "--configfile", "config/smoke.yaml"], local, LOCAL_STUDY_TIMEOUT_S)
     assert rc == 0, out[-4000:]
     remote = copy_workflow(tmp_path / "slurm")
     rc, out = snakemake(["--profile", "profiles/slurm-local", "--configfile", "config/smoke.yaml"],
