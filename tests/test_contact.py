@@ -123,7 +123,7 @@ def test_collide_cli_reports_notes_values(pair, tc_ms, e):
     for key in ("e_measured", "e_expected", "contact_time", "contact_time_expected",
                 "tangential_velocity", "tangential_velocity_expected", "spin_after", "spin_expected"):
         assert key in res
-    # NOTES.md gives the unclipped law; clipping changes t_c by < 0.01 % and ln e by 0.75 % (SS)
+    # docs/model.md gives the unclipped law; clipping changes t_c by < 0.01 % and ln e by 0.75 % (SS)
     # and 1.5 % (LW), so ln e is held to 4 % of the NOTES value (a 10 % error in gamma fails it)
     assert res["contact_time"] * 1e3 == pytest.approx(tc_ms, rel=5e-3)
     assert math.log(res["e_measured"]) == pytest.approx(math.log(e), rel=4e-2)

@@ -1,4 +1,4 @@
-"""Parameters: the paper's defaults, the derived pair constants of NOTES.md, and bad input."""
+"""Parameters: the paper's defaults, the derived pair constants of docs/model.md, and bad input."""
 
 import math
 import subprocess
@@ -9,7 +9,7 @@ import pytest
 
 from bandsim.params import ConfigError, RunConfig, spring_dashpot
 
-# NOTES.md, table "Linear spring-dashpot": Reff (mm), m_eff (kg), k, gamma, t_c (ms), e
+# docs/model.md, table "Linear spring-dashpot": Reff (mm), m_eff (kg), k, gamma, t_c (ms), e
 NOTES = {
     "SS": (1.20, 1.737e-5, 120, 1.080e-3, 1.195, 0.9635),
     "SL": (1.60, 3.088e-5, 160, 1.920e-3, 1.380, 0.9580),
@@ -194,13 +194,13 @@ def test_mu_matrix_is_4x4_species_cylinder_caps():
 
 
 def test_derived_overlap_bound_of_the_papers_drum():
-    """The issue's worked numbers: v_imp = sqrt(4 g R_d) + 2 pi f R_d = 2.25 m/s in the paper's
+    """The overlap bound's worked numbers: v_imp = sqrt(4 g R_d) + 2 pi f R_d = 2.25 m/s in the paper's
     drum; the SL pair gives the largest overlap, 0.41 R_S; bound min(0.9, 1.5 x 0.41) = 0.62."""
     c = RunConfig()
     assert c.impact_speed == pytest.approx(2.2425, abs=1e-3)
     assert c.impact_overlap == pytest.approx(0.4105, abs=1e-3)
     assert c.max_overlap == pytest.approx(0.616, abs=1e-3) and c.max_overlap_derived
-    # the SL value from the pair constants of NOTES.md: v sqrt(m_eff/k) / R_S
+    # the SL value from the pair constants of docs/model.md: v sqrt(m_eff/k) / R_S
     meff, k = 3.088e-5, 160.0  # SL: m_eff (kg), k (N/m)
     assert c.impact_overlap == pytest.approx(2.2425 * (meff / k) ** 0.5 / 2.4e-3, rel=2e-3)
     assert RunConfig(max_overlap=0.3).max_overlap == 0.3 and not RunConfig(max_overlap=0.3).max_overlap_derived

@@ -74,7 +74,7 @@ def test_phase_plot_with_missing_cell(runs_table, tmp_path):
     assert np.isfinite(table["over_threshold"]).all()
 
 
-# ---- issue 11 figures -----------------------------------------------------------------------------
+# ---- the reproduction figures -----------------------------------------------------------------------------
 from bandsim.analysis import band_tracks, radial_core_series  # noqa: E402
 
 

@@ -19,7 +19,7 @@ TINY = dict(n_grains=400, drum_length=0.05, revolutions=0.2, sample_every_rev=0.
 
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
-    """bandsim run on a small config: about 2,000 grains, 2 revolutions (the issue's check)."""
+    """bandsim run on a small config: about 2,000 grains, 2 revolutions (the command-line check)."""
     d = tmp_path_factory.mktemp("run")
     cfg = d / "small.yaml"
     cfg.write_text("n_grains: 2000\ndrum_length: 0.08\nrevolutions: 2\nseed: 3\n")

@@ -34,7 +34,7 @@ def test_law_fields_give_gamma_t_per_pair():
         assert math.isclose(float(f[f"X_{name}"]) * p["gamma"], cfg.gamma_t, rel_tol=1e-14)
         assert float(f[f"MU_{name}"]) == p["mu"]
     assert math.isclose(float(f["MU_SL"]), 0.45)  # (mu_ss + mu_ll) / 2
-    # NOTES.md: SS k = 120 N/m, eta_n = 1.08e-3 kg/s, x = 5555.56 for gamma_t = 6 kg/s
+    # docs/model.md: SS k = 120 N/m, eta_n = 1.08e-3 kg/s, x = 5555.56 for gamma_t = 6 kg/s
     assert math.isclose(float(f["X_SS"]), 5555.555555, rel_tol=1e-9)
 
 
