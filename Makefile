@@ -5,7 +5,8 @@
 #   make test-slurm  the cluster test: starts a local one-node SLURM, runs the smoke study through it
 #   make test-slow   the slow tests
 #   make bench       the throughput table (benchmarks/throughput.py)
-#   make docs        regenerate the parameter table of docs/parameters.md from bandsim.params
+#   make docs        regenerate the parameter table of docs/parameters.md from bandsim.params and the
+#                    docs' tables of measured figures from docs/data (docs/data/tables.py)
 VENV ?= .venv
 BIN := $(VENV)/bin
 
@@ -40,3 +41,4 @@ bench: install
 docs: install
 	{ sed '/^| key |/,$$d' docs/parameters.md; $(BIN)/bandsim params --format markdown; } > docs/parameters.md.tmp
 	mv docs/parameters.md.tmp docs/parameters.md
+	$(BIN)/python docs/data/tables.py --write

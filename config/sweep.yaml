@@ -88,9 +88,13 @@ run:
 # What the diagrams and summary.md show (docs/study.md): the oscillation measure over its
 # threshold (strength: the 2-D Fourier test of each run, its strength / its 1 % threshold;
 # comparative: each cell's spectrum against its equal-friction control's) and the band-counting
-# convention (paper: S-bands at the end caps not counted; full: every band).
+# convention (paper: S-bands at the end caps not counted; full: every band). The default is the
+# comparative measure, the paper's own test ("a neat peak for run C and none for run B"): at full
+# size the 1 % test calls neither run C nor B oscillating, while C's c_s(z, t) power at periods of
+# 2-10 rev is 4.6x B's, 2.5x the comparison's 1 % threshold (docs/analysis.md). The cells at
+# contrast 1 are the controls and have no value of their own.
 analysis:
-  oscillation_measure: strength
+  oscillation_measure: comparative
   band_convention: paper
 
 # How the workflow estimates each simulation's resources (used by the SLURM profile and the

@@ -124,7 +124,7 @@ def test_default_study_maps_lengths_and_contrasts_and_smoke_is_tiny():
     for run in default.runs.values():
         c = run.run_config
         assert (c.R_d, c.fill_fraction) == (0.096, 0.2)  # the paper's radius and fill
-        for key, value in (("mu_ss", c.mu_ss), ("mu_ll", c.mu_ll), ("mu_sl", c.mu_SL)):
+        for key, value in (("mu_ss", c.mu_ss), ("mu_ll", c.mu_ll), ("mu_sl", c.mu_small_large)):
             assert limits[key]["minimum"] <= value <= limits[key]["maximum"], (run.id, key, value)
     smoke = study.Study.from_file(REPO / "config" / "smoke.yaml")
     assert smoke.name == "smoke"
@@ -374,8 +374,15 @@ def test_analysis_window_is_passed_to_the_analysis(monkeypatch):
     monkeypatch.setattr(analysis, "analyze_dataset", analyze_dataset)
     m = study.analyze_dataset(object(), window=[10, 75])
     assert seen["window"] == (10, 75) and m["analysis_window"] == [10, 75]
+    # no configured window: the run's own before its merging
+    monkeypatch.setattr(analysis, "pre_merging_window", lambda ds: (7.0, 47.0))
     m = study.analyze_dataset(object())
-    assert seen["window"] is None and m["analysis_window"] is None
+    assert seen["window"] == (7.0, 47.0) and m["analysis_window"] == [7.0, 47.0]
+    assert m["analysis_window_source"] == "pre_merging"
+    # an analysis without it: the analysis default
+    monkeypatch.delattr(analysis, "pre_merging_window")
+    m = study.analyze_dataset(object())
+    assert seen["window"] is None and m["analysis_window"] is None and m["analysis_window_source"] == "default"
 
 
 def test_summary_warns_when_engines_are_mixed(tmp_path, capsys):
@@ -504,8 +511,8 @@ def test_configs_for_the_long_runs():
     for rid, same in (("B_explicit", "B"), ("C_explicit", "C")):
         c, ref = explicit.runs[rid].run_config, rep.runs[same].run_config
         assert (c.friction_solver, c.dt_fraction, c.revolutions, c.sample_every_rev, c.seed) == ("explicit", 30, 100, 0.1, 1)
-        assert (c.mu_ss, c.mu_ll, c.mu_SL, c.mu_sw, c.mu_lw, c.R_d, c.drum_length, c.fill_fraction) == \
-            (ref.mu_ss, ref.mu_ll, ref.mu_SL, ref.mu_sw, ref.mu_lw, ref.R_d, ref.drum_length, ref.fill_fraction)
+        assert (c.mu_ss, c.mu_ll, c.mu_small_large, c.mu_sw, c.mu_lw, c.R_d, c.drum_length, c.fill_fraction) == \
+            (ref.mu_ss, ref.mu_ll, ref.mu_small_large, ref.mu_sw, ref.mu_lw, ref.R_d, ref.drum_length, ref.fill_fraction)
         assert list(c.snapshot_revolutions) == list(range(0, 101, 5))
     seeds = study.Study.from_file(REPO / "config" / "reproduce_seeds.yaml")
     assert sorted(seeds.ids) == ["B_s2", "B_s3", "C_s2", "C_s3"]

@@ -93,6 +93,25 @@ def plot_spacetime(ds, path, title: str | None = None) -> Path:
     return _save(fig, path)
 
 
+def plot_spacetime_panels(panels, path, title: str | None = None) -> Path:
+    """Space-time plots of c_s(z, t) side by side (the paper's Fig. 3 shows runs B and C so):
+    ``panels`` is a list of (title, Dataset); one grey scale (small beads per slice) for all."""
+    axes_of = [_spacetime_axes(ds) for _, ds in panels]
+    vmax = max(float(np.nanmax(cs)) for cs, _, _ in axes_of)
+    fig = _figure(3.6 * len(panels) + 1.2, 6.0)
+    axes = fig.subplots(1, len(panels), sharey=True, squeeze=False)[0]
+    for ax, (name, _), (cs, z_edges, t_edges) in zip(axes, panels, axes_of):
+        mesh = ax.pcolormesh(z_edges, t_edges, cs, cmap="gray_r", shading="flat", rasterized=True, vmin=0, vmax=vmax)
+        ax.set_xlabel("axial position z (cm)")
+        ax.set_title(name)
+    axes[0].set_ylabel("time (revolutions)")
+    if title:
+        fig.suptitle(title)
+    cbar = fig.colorbar(mesh, ax=list(axes))
+    cbar.set_label("small beads per slice")
+    return _save(fig, path)
+
+
 def plot_spacetime_binary(ds, path, title: str | None = None) -> Path:
     """Binary space-time map (paper Fig. 1a): black where the slice holds more than N_s / #slices small beads."""
     cs, z_edges, t_edges = _spacetime_axes(ds)
