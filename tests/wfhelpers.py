@@ -103,3 +103,9 @@ def job_priorities(output: str, rule: str) -> dict[str, int]:
 def write_yaml(data: dict, path: Path) -> Path:
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
+
+
+def file_tree(root):
+    """Every file and folder under root with its size and mtime (Snakemake's own .snakemake/ aside)."""
+    return {str(p.relative_to(root)): (p.is_dir(), p.stat().st_size if p.is_file() else 0, p.stat().st_mtime_ns)
+            for p in sorted(root.rglob("*")) if ".snakemake" not in p.relative_to(root).parts}
