@@ -51,6 +51,11 @@ class ArgumentError(ValueError):
 
 
 # ---- the parameter table ------------------------------------------------------------------------
+# Why not pydantic: the one table below also writes the study's JSON schema, docs/parameters.md and
+# `bandsim params`, carries each key's unit, its "null means" text and whether it changes result
+# bits, and makes every error name the key, the value and the allowed range with its unit.
+# pydantic would validate the types and bounds, but every one of those would stay as metadata and
+# custom messages around it: a dependency more and no shorter file.
 @dataclass(frozen=True)
 class Param:
     """One parameter: what validation, the schema and the docs need to know about it."""
