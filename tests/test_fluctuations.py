@@ -246,3 +246,22 @@ def test_cli_analyze_reports_the_measure(tmp_path, capsys):
     assert res["delta_seg_halves_variance_dof_2_10rev"] > res["delta_seg_halves_variance_dof_2_5rev"] > 0
     assert cli.main(["analyze", str(path)]) == 0
     assert "delta_seg_halves_variance_2_10rev" in capsys.readouterr().out
+
+
+def test_cli_analyze_with_a_control_reports_the_comparative_test(tmp_path, capsys):
+    """`bandsim analyze RUN --control CONTROL`: an oscillating field against still bands is
+    significant at periods of 2-5 rev; still bands against other still bands are not."""
+    import json
+
+    moving, still, other = (tmp_path / f"{n}.nc" for n in ("moving", "still", "other"))
+    syn.oscillating_positions(period_rev=4.0, amplitude_m=0.004, n_rev=40.0, seed=0).to_netcdf(moving)
+    syn.still_bands(n_bands=5, n_rev=40.0, seed=1).to_netcdf(still)
+    syn.still_bands(n_bands=5, n_rev=40.0, seed=2).to_netcdf(other)
+    assert cli.main(["analyze", str(moving), "--control", str(still), "--from", "5", "--to", "40", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)["comparative"]
+    assert res["window_rev"] == [5.0, 40.0]
+    assert res["periods_2_5_rev"]["significant"] and res["periods_2_5_rev"]["ratio"] > res["periods_2_5_rev"]["threshold"]
+    assert cli.main(["analyze", str(other), "--control", str(still), "--from", "5", "--to", "40", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)["comparative"]
+    assert not res["periods_2_5_rev"]["significant"] and not res["periods_2_10_rev"]["significant"]
+    assert cli.main(["analyze", str(moving), "--control", str(tmp_path / "missing.nc")]) == 2

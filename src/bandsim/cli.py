@@ -119,6 +119,8 @@ def cmd_analyze(args) -> int:
 
     window = None if args.from_rev is None and args.to_rev is None else (args.from_rev, args.to_rev)
     res = _input_errors(analyze_file, args.run, window=window)
+    if args.control:
+        res["comparative"] = _input_errors(_comparative, args.run, args.control, window)
     if args.json:
         _print_json(res)
     else:
@@ -127,6 +129,25 @@ def cmd_analyze(args) -> int:
                          "neighbour_fluctuations"):
                 print(f"{k:36s} {v}")
     return 0
+
+
+def _comparative(run, controls, window) -> dict:
+    """The paper's comparison of ``run`` with its equal-friction control runs: the spectral ratio at
+    periods of 2-5 and 2-10 rev over their common window before merging (or ``window``)."""
+    from .analysis import comparative_oscillation, open_run
+    from .analysis.comparative import common_window
+
+    contrast, control = [open_run(run)], [open_run(c) for c in controls]
+    if window is None or None in window:
+        own = common_window(contrast + control)
+        window = own if window is None else tuple(own[i] if w is None else w for i, w in enumerate(window))
+    out = {"window_rev": [float(w) for w in window]}
+    for periods in ((2.0, 5.0), (2.0, 10.0)):
+        res = comparative_oscillation(contrast, control, window, periods)
+        out[f"periods_{periods[0]:g}_{periods[1]:g}_rev"] = {
+            k: (res[k].item() if hasattr(res[k], "item") else res[k])
+            for k in ("ratio", "ci_low", "ci_high", "p_value", "threshold", "significant", "method")}
+    return out
 
 
 def cmd_merging(args) -> int:
@@ -225,6 +246,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--to", dest="to_rev", type=float, default=None, metavar="REV",
                    help="end of that window (revolutions; default: the end of the record, or with --from unset "
                         "too the last band-count window before the first merging)")
+    a.add_argument("--control", nargs="+", metavar="RUN", default=None,
+                   help="equal-friction control run file(s) of the same drum: adds the comparative "
+                        "oscillation test (the run's c_s(z, t) spectrum over the controls', docs/analysis.md)")
     a.add_argument("--json", action="store_true", help="print JSON")
     a.set_defaults(func=cmd_analyze)
 
