@@ -165,6 +165,17 @@ def model_tables() -> dict:
     return {"pair_constants": "\n".join(lines)}
 
 
+def study_tables() -> dict:
+    """docs/study.md's table of the default study: its summary.md as the study wrote it
+    (docs/data/study/summary.md, kept by docs/data/keep.py), below its title."""
+    path = DATA / "study" / "summary.md"
+    if not path.exists():
+        return {"default_summary": "*(not kept yet: run `make study`, then `python docs/data/keep.py study "
+                                   "--study default`)*"}
+    lines = path.read_text().strip().splitlines()
+    return {"default_summary": "\n".join(lines[1:]).strip()}
+
+
 TABLES: dict[str, Callable[[], dict]] = {
     "docs/analysis.md": analysis_tables,
     "docs/speed.md": speed_tables,
@@ -172,6 +183,7 @@ TABLES: dict[str, Callable[[], dict]] = {
     "docs/reproduction.md": reproduction_tables,
     "docs/endwalls.md": endwalls_tables,
     "docs/model.md": model_tables,
+    "docs/study.md": study_tables,
 }
 
 
@@ -281,9 +293,25 @@ def _model_values() -> dict:
             "model.e_walls": f"{table['SW']['e']:.4f}"}
 
 
+def _study_values() -> dict:
+    """The default study's size and its measured wall time (docs/data/study/wall_time.json, written
+    beside the kept run files from the `make study` log)."""
+    runs, timing = DATA / "study" / "runs.csv", DATA / "study" / "wall_time.json"
+    if not runs.exists() or not timing.exists():
+        return {}
+    df = pd.read_csv(runs)
+    t = json.loads(timing.read_text())
+    minutes = t["wall_time_s"] / 60
+    steps = float((df["n_small"] + df["n_large"]).mul(df["steps"]).sum())
+    return {"study.runs": f"{len(df)}", "study.wall_time": f"{int(minutes // 60)} h {round(minutes % 60):02d} min"
+            if minutes >= 60 else f"{minutes:.0f} min", "study.particle_steps": sci(steps),
+            "study.throughput_per_run": span(df["particle_steps_per_s"] / 1e6, ".1f") + " × 10⁶"}
+
+
 def values() -> dict:
     return {**_speed_values(), **_accuracy_values(), **_reproduction_values(), **_endwalls_values(),
-            **_model_values(), **_module(DATA / "oscillation_experiments.py").doc_values(DATA / "reproduce_explicit")}
+            **_model_values(), **_study_values(),
+            **_module(DATA / "oscillation_experiments.py").doc_values(DATA / "reproduce_explicit")}
 
 
 # ---- check and write ----------------------------------------------------------------------------
