@@ -223,6 +223,18 @@ def _speed_values() -> dict:
         out["speed.profile_top_ns"] = f"{top['ns_per_grain_step']:.0f}"
         out["speed.profile_step_ns"] = f"{p['measured_ns_per_grain_step']:.0f}"
         out["speed.profile_top_share"] = pct(top["ns_per_grain_step"] / p["measured_ns_per_grain_step"], ".0f")
+        # the pair pass by stage, its probes and the list's statistics (profiles that have them)
+        stages = {"filter": "pair pass: filter", "gather": "pair pass: gather", "law": "pair pass: contact law",
+                  "scatter": "pair pass: scatter", "walls": "walls", "kick": "kick-drift",
+                  "probe_loads": "probe: loads only", "probe_branchy": "probe: branchy filter"}
+        rows = p["parts"] + p.get("probes", [])
+        for key, prefix in stages.items():
+            hit = [r for r in rows if r["part"].startswith(prefix)]
+            if hit:
+                out[f"speed.{key}_ns"] = f"{hit[0]['ns_per_grain_step']:.0f}"
+        if "list" in p:
+            out["speed.touch_fraction"] = f"{p['list']['touch_fraction']:.2f}"
+            out["speed.flip_rate"] = f"{p['list']['flip_rate']:.2f}"
     return out
 
 
@@ -294,18 +306,26 @@ def _model_values() -> dict:
 
 
 def _study_values() -> dict:
-    """The default study's size and its measured wall time (docs/data/study/wall_time.json, written
-    beside the kept run files from the `make study` log)."""
+    """The default study's measured wall time and size, from docs/data/study/ (runs.csv, and
+    wall_time.json written from the `make study` log when the run files were kept); before they
+    are kept, the study file's own estimate, said to be one."""
     runs, timing = DATA / "study" / "runs.csv", DATA / "study" / "wall_time.json"
     if not runs.exists() or not timing.exists():
-        return {}
+        estimate = "about 1 h 28 min by the study file's estimate (the measured time is kept with its run files)"
+        return {"study.wall_time": estimate,
+                "study.measured": "The measured wall time is written here when the study's run files are kept "
+                                  "in `docs/data/study/` (`python docs/data/keep.py study --study default`)."}
     df = pd.read_csv(runs)
     t = json.loads(timing.read_text())
     minutes = t["wall_time_s"] / 60
+    wall = f"{int(minutes // 60)} h {round(minutes % 60):02d} min" if minutes >= 60 else f"{minutes:.0f} min"
     steps = float((df["n_small"] + df["n_large"]).mul(df["steps"]).sum())
-    return {"study.runs": f"{len(df)}", "study.wall_time": f"{int(minutes // 60)} h {round(minutes % 60):02d} min"
-            if minutes >= 60 else f"{minutes:.0f} min", "study.particle_steps": sci(steps),
-            "study.throughput_per_run": span(df["particle_steps_per_s"] / 1e6, ".1f") + " × 10⁶"}
+    rate = span(df["particle_steps_per_s"] / 1e6, ".1f") + " × 10⁶"
+    return {"study.wall_time": wall,
+            "study.measured": f"`make study` ran it end to end here, on a 2-core x86 virtual machine, in {wall}: "
+                              f"{len(df)} simulations ({sci(steps)} particle-steps, two single-thread runs at a "
+                              f"time at {rate} particle-steps/s each), their analyses, the summary and the "
+                              f"report. {t['note']}"}
 
 
 def values() -> dict:
