@@ -46,15 +46,18 @@ def _float(x):
 
 
 def _patterns(ds) -> dict:
-    """First revolution (window centre, as docs/data/reproduction.py counts it) of 3 L + 2 S and
-    first of 2 L + 1 S after it (paper's convention), from the 2-rev band-count timeline; None when
-    not reached within the record."""
+    """First revolution of 3 L + 2 S and first of 2 L + 1 S after it (paper's convention), as
+    docs/data/reproduction.py counts them (``first_pattern``); None when not reached."""
+    import importlib.util
+
     from bandsim.analysis import band_count_timeline
 
+    spec = importlib.util.spec_from_file_location("_reproduction", DATA / "reproduction.py")
+    reproduction = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(reproduction)
     c = band_count_timeline(ds)
-    birth = next((float(r.rotation) for r in c.itertuples() if (r.n_l_paper, r.n_s_paper) == (3, 2)), None)
-    merged = next((float(r.rotation) for r in c.itertuples()
-                   if birth is not None and r.rotation > birth and (r.n_l_paper, r.n_s_paper) == (2, 1)), None)
+    birth = reproduction.first_pattern(c, 3, 2)
+    merged = reproduction.first_pattern(c, 2, 1, after=birth) if birth is not None else None
     return dict(first_3L2S_rev=birth, first_2L1S_after_rev=merged)
 
 
