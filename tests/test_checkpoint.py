@@ -95,6 +95,28 @@ def test_sigterm_checkpoints_exits_75_and_resumes_identically(tmp_path, referenc
     _same_data(out, reference)
 
 
+def test_record_of_a_checkpoint_is_the_runs_samples_so_far(tmp_path, reference):
+    """`bandsim record`: the samples held by a stopped run's checkpoint are the complete run's
+    first samples, bit for bit, marked complete = 0; another config's checkpoint is refused (exit 5)."""
+    cfg = _write_cfg(tmp_path / "run.yaml")
+    out, ckdir, rec = tmp_path / "out.nc", tmp_path / "out.nc.checkpoint", tmp_path / "record.nc"
+    proc = _run(cfg, out, wait=False)
+    _wait_for_checkpoint(ckdir, proc)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 75, err
+    assert main(["record", str(cfg), str(ckdir), "-o", str(rec)]) == 0
+    with xr.open_dataset(rec) as r, xr.open_dataset(reference) as ref:
+        n = r.sizes["time"]
+        assert 1 < n < ref.sizes["time"] and int(r.attrs["complete"]) == 0
+        assert f"{float(r.rotation[-1]):.2f}" in r.attrs["stop_reason"]
+        for name in DATA:
+            np.testing.assert_array_equal(r[name].values, ref[name].isel(time=slice(0, n)).values)
+    other = _write_cfg(tmp_path / "other.yaml", seed=12)
+    assert main(["record", str(other), str(ckdir), "-o", str(tmp_path / "other.nc")]) == 5
+    assert not (tmp_path / "other.nc").exists()
+
+
 def test_full_disk_keeps_last_checkpoint_and_writes_no_output(tmp_path, monkeypatch, capsys):
     cfg = _write_cfg(tmp_path / "run.yaml")
     out = tmp_path / "out.nc"

@@ -21,7 +21,7 @@ LEVELS = {
     "params": 0, "atomic": 0, "provenance": 0, "threads": 0,
     "kernels": 1,
     "system": 2, "fill": 2, "observe": 2, "store": 2, "checkpoint": 2, "recorder": 2,
-    "runner": 3, "collide": 3, "bench": 3,
+    "runner": 3, "record": 3, "collide": 3, "bench": 3,
     "analysis": 4, "plots": 4, "synthetic": 4,
     "study": 5, "cli": 5, "command": 5, "accuracy": 5,
 }

@@ -648,6 +648,18 @@ def test_summary_md_has_one_row_per_cell(tmp_path):
     assert "paper's convention" in text and "final state: 25.2-28 rev" in text and "1 % threshold" in text
 
 
+def test_summary_md_of_a_runs_design_has_one_row_per_run(tmp_path):
+    """A runs design (config/reproduce.yaml and the like) has one cell per run, axis "run": a
+    single string key, which pandas must not read as (rows, columns)."""
+    df = _runs_frame().assign(run=lambda d: d["run_id"])
+    csv = tmp_path / "runs.csv"
+    df.to_csv(csv, index=False)
+    text = study.write_summary_md(csv, tmp_path / "summary.md", ["run"], "demo")
+    rows = [line for line in text.splitlines() if line.startswith("| L")]
+    assert len(rows) == len(df)
+    assert rows[0] == "| L20cm_c0.50_s1 | 1 | s1: 3 L + 2 S | s1: 0.88 | s1:L/mixed |"
+
+
 # ---- progress ---------------------------------------------------------------------------------
 def test_progress_counts_runs_and_scales_the_time_left(tmp_path):
     import datetime

@@ -5,9 +5,13 @@ at t_c/10 and with the paper's explicit friction at t_c/30, claim by claim, from
 
 Reads docs/data/reproduce/{B,C}.nc (implicit, 150 rev) and docs/data/reproduce_explicit/
 {B,C}_explicit.nc (explicit; a record that ends before its configured revolutions says so in its
-``complete`` and ``stop_reason``). ``--snapshots DIR``: run files with particle snapshots
-(DIR/B_explicit.nc, DIR/C_explicit.nc) for the cross-section maps of the radial core; the maps are
-kept in docs/data/reproduce_explicit/core_map_<run>.nc, so later renders need no snapshots.
+``complete`` and ``stop_reason``). ``--snapshots DIR [DIR ...]``: folders holding run files with
+particle snapshots (DIR/<id>.nc or a study's DIR/runs/<id>/cs.nc; ids in ``SNAPSHOT_RUNS``: the
+explicit runs themselves, and for B and C the 40-rev reruns of config/reproduce_core.yaml, since
+the kept implicit records have none) for the cross-section maps of the radial core and, for an
+explicit run that merged, the merging shares; the maps and shares are kept in
+docs/data/reproduce_explicit/ (core_map_<run>.nc, merging_<run>.json), so later renders need no
+snapshots.
 Everything goes through bandsim.analysis: each run's window before its first merging
 (``pre_merging_window``), the 1 % test, the comparative test of each contrast run against its
 control of the same solver (periods 2-5 and 2-10 rev, over the pair's common window), the partial
@@ -38,6 +42,10 @@ RUNS = {
     "C_explicit": ("reproduce_explicit/C_explicit.nc", "explicit, t_c/30", "B_explicit"),
 }
 CORE_AT = (5.0, 20.0, 40.0)  # rev: the cross-section maps
+# run -> the id of its snapshot-bearing run file, and what that file is
+SNAPSHOT_RUNS = {"B": ("B_core", "rerun to 40 rev"), "C": ("C_core", "rerun to 40 rev"),
+                 "B_explicit": ("B_explicit", "the run"), "C_explicit": ("C_explicit", "the run")}
+MERGING_T0 = 40.0  # rev: the merging shares' first snapshot, as docs/data/reproduction.py
 PERIODS = ((2.0, 5.0), (2.0, 10.0))  # rev: the comparative test's bands
 
 
@@ -107,25 +115,40 @@ def pair_measures(contrast, control) -> dict:
     return out
 
 
-def core_maps(snapshot_dir: Path, folder: Path, figures: Path) -> None:
-    """Cross-section maps of the radial core from the snapshot-bearing files, kept small."""
-    from bandsim.analysis import core_map
+def _snapshot_file(dirs, run_id: str) -> Path | None:
+    for d in dirs:
+        for path in (d / f"{run_id}.nc", d / "runs" / run_id / "cs.nc"):
+            if path.exists():
+                return path
+    return None
+
+
+def from_snapshots(dirs, folder: Path, figures: Path, measures: dict) -> None:
+    """Cross-section maps of the radial core, and the merging shares of an explicit run that merged,
+    from the snapshot-bearing files, kept small."""
+    from bandsim.analysis import core_map, merging_shares
     from bandsim.plots import plot_core_map
 
-    for run in ("B_explicit", "C_explicit"):
-        path = snapshot_dir / f"{run}.nc"
-        if not path.exists():
+    for run, (run_id, what) in SNAPSHOT_RUNS.items():
+        path = _snapshot_file(dirs, run_id)
+        if path is None:
             continue
         with xr.open_dataset(path) as ds:
             ds = ds.load()
         at = [a for a in CORE_AT if a <= float(ds["snapshot_rotation"].max()) + 0.5]
-        maps = core_map(ds, at=at)
+        maps = core_map(ds, at=at).assign_attrs(source=f"{run_id}: {what}",
+                                                 engine_digest=str(ds.attrs.get("engine_digest", "")))
         tmp = folder / f".core_map_{run}.nc.tmp"
         maps.to_netcdf(tmp, encoding={v: {"zlib": True, "complevel": 4} for v in maps.data_vars
                                       if maps[v].dtype != object})
         os.replace(tmp, folder / f"core_map_{run}.nc")
-        plot_core_map(maps, figures / f"explicit_core_map_{run}.png",
-                      title=f"{run}: S volume share over the cross-section, L- and S-band slices")
+        plot_core_map(maps, figures / f"core_map_{run}.png",
+                      title=f"{run} ({RUNS[run][1]}; {what}): S volume share over the cross-section")
+        if run in ("B_explicit", "C_explicit") and measures["runs"][run]["first_2L1S_after_rev"] is not None:
+            shares = merging_shares(ds, MERGING_T0)
+            tmp = folder / f".merging_{run}.json.tmp"
+            tmp.write_text(json.dumps(shares, indent=2) + "\n")
+            os.replace(tmp, folder / f"merging_{run}.json")
 
 
 def figures_of(ds: dict, measures: dict, figures: Path) -> None:
@@ -161,22 +184,22 @@ def figures_of(ds: dict, measures: dict, figures: Path) -> None:
     fig.savefig(figures / "explicit_delta_seg_halves_C.png", bbox_inches="tight")
 
 
-def compute(out: Path, snapshot_dir: Path | None) -> dict:
+def compute(out: Path, snapshot_dirs) -> dict:
     folder, figures = out / "data" / "reproduce_explicit", out / "figures"
     ds = {r: xr.open_dataset(DATA / f).load() for r, (f, _, _) in RUNS.items()}
     measures = {"runs": {r: dict(run_measures(d), solver=RUNS[r][1]) for r, d in ds.items()},
                 "pairs": {r: pair_measures(ds[r], ds[c]) for r, (_, _, c) in RUNS.items() if c}}
-    for r in ("B", "C"):
-        merging = DATA / "reproduce" / f"merging_{r}.json"
+    if snapshot_dirs:
+        from_snapshots(snapshot_dirs, folder, figures, measures)
+    for r in RUNS:
+        merging = (DATA / "reproduce" / f"merging_{r}.json", folder / f"merging_{r}.json")[r.endswith("explicit")]
         if merging.exists():
             measures["runs"][r]["merging"] = json.loads(merging.read_text())
-    if snapshot_dir is not None:
-        core_maps(snapshot_dir, folder, figures)
-    for run in ("B_explicit", "C_explicit"):
-        path = folder / f"core_map_{run}.nc"
+        path = folder / f"core_map_{r}.nc"
         if path.exists():
             with xr.open_dataset(path) as maps:
-                measures["runs"][run]["core_map_index"] = {
+                measures["runs"][r]["core_map_source"] = str(maps.attrs.get("source", ""))
+                measures["runs"][r]["core_map_index"] = {
                     f"{float(t):g}": {str(b): _float(maps["core_index"].sel(time=t, band=b).item())
                                       for b in maps["band"].values} for t in maps["time"].values}
     figures_of(ds, measures, figures)
@@ -206,7 +229,8 @@ def _cell_core(m) -> str:
     maps = m.get("core_map_index")
     extra = ""
     if maps:
-        extra = "; cross-section maps, L-band slices: " + ", ".join(
+        rerun = " (40-rev rerun)" if m.get("core_map_source", "").endswith("rerun to 40 rev") else ""
+        extra = f"; cross-section maps{rerun}, L-band slices: " + ", ".join(
             f"{_s(v['L'], '+.2f')} ({t} rev)" for t, v in maps.items() if v.get("L") is not None)
     return (f"5–10 rev: {_s(m['radial_core_l_bands_early'])} against the mixed bed's "
             f"{_s(m['radial_core_mixed_bed'])} ({_s(rise)}); 10–40 rev: {_s(late)}{extra}: **{kind}**")
@@ -340,7 +364,7 @@ def doc_tables(folder: Path) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--snapshots", type=Path, help="folder with B_explicit.nc and C_explicit.nc holding snapshots")
+    p.add_argument("--snapshots", type=Path, nargs="+", help="folders with snapshot-bearing run files (SNAPSHOT_RUNS)")
     p.add_argument("--out", type=Path, default=ROOT / "docs", help="docs folder (data/ and figures/ below it)")
     args = p.parse_args(argv)
     measures = compute(args.out, args.snapshots)

@@ -15,7 +15,8 @@ Two markers, in README.md and docs/*.md:
 
 Nothing here simulates: each table is rendered from the CSV and JSON files that the scripts named
 in its doc wrote (benchmarks/readme_figures.sh for speed, the accuracy and end-cap studies'
-summaries, docs/data/reproduction.py, docs/data/oscillation_experiments.py, benchmarks/analysis_rates.py,
+summaries, docs/data/reproduction.py, docs/data/oscillation_experiments.py, docs/data/explicit_slice.py,
+benchmarks/analysis_rates.py,
 docs/data/calls_old_new.py).
 tests/test_docs_tables.py runs the check. Files are rewritten through a temporary name.
 """
@@ -99,7 +100,8 @@ def speed_tables() -> dict:
 
 def reproduction_tables() -> dict:
     return {**_module(DATA / "reproduction.py").doc_tables(DATA / "reproduce"),
-            **_module(DATA / "oscillation_experiments.py").doc_tables(DATA / "reproduce_explicit")}
+            **_module(DATA / "oscillation_experiments.py").doc_tables(DATA / "reproduce_explicit"),
+            **_module(DATA / "explicit_slice.py").doc_tables(DATA / "explicit_slice")}
 
 
 def _accuracy_table(df: pd.DataFrame) -> str:
@@ -331,7 +333,8 @@ def _study_values() -> dict:
 def values() -> dict:
     return {**_speed_values(), **_accuracy_values(), **_reproduction_values(), **_endwalls_values(),
             **_model_values(), **_study_values(),
-            **_module(DATA / "oscillation_experiments.py").doc_values(DATA / "reproduce_explicit")}
+            **_module(DATA / "oscillation_experiments.py").doc_values(DATA / "reproduce_explicit"),
+            **_module(DATA / "explicit_slice.py").doc_values(DATA / "explicit_slice")}
 
 
 # ---- check and write ----------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""The ``bandsim`` command: run, collide, bench, params, analyze, merging, coremap.
+"""The ``bandsim`` command: run, record, collide, bench, params, analyze, merging, coremap.
 
 Exit statuses: 0 success; 2 invalid input (a configuration or argument error, and only those);
 3 the engine stopped the simulation (NaN, grain out of the drum, overlap beyond the bound; the
@@ -38,6 +38,17 @@ def cmd_run(args) -> int:
     print(f"wrote {args.output}: {ds.attrs['n_small']} small + {ds.attrs['n_large']} large grains, "
           f"{float(ds.rotation[-1]):.2f} revolutions, {ds.attrs['particle_steps_per_s']:.3g} particle-steps/s",
           file=sys.stderr)
+    return 0
+
+
+def cmd_record(args) -> int:
+    from .params import RunConfig
+    from .record import record_of_checkpoint
+    from .store import write_netcdf
+
+    ds = record_of_checkpoint(RunConfig.from_yaml(args.config), args.checkpoint_dir, snapshots=not args.no_snapshots)
+    write_netcdf(ds, args.output)
+    print(f"wrote {args.output}: {ds.attrs['stop_reason']} ({ds.sizes['time']} samples, complete = 0)", file=sys.stderr)
     return 0
 
 
@@ -211,6 +222,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint-every-rev", type=float, metavar="REV",
                    help="checkpoint interval in revolutions (overrides the config; changes no result bit)")
     r.set_defaults(func=cmd_run)
+
+    rec = sub.add_parser("record", help="the record so far of a running or stopped run, from its newest "
+                         "checkpoint (complete = 0)")
+    rec.add_argument("config", help="the run's YAML configuration")
+    rec.add_argument("checkpoint_dir", help="the run's checkpoint folder (bandsim run: OUTPUT.checkpoint/)")
+    rec.add_argument("-o", "--output", required=True, help="netCDF file to write (.nc)")
+    rec.add_argument("--no-snapshots", action="store_true", help="leave the particle snapshots out")
+    rec.set_defaults(func=cmd_record)
 
     q = sub.add_parser("params", help="the run parameters: key, default, unit, meaning (docs/parameters.md)")
     q.add_argument("--format", choices=["text", "markdown", "schema"], default="text",

@@ -385,7 +385,8 @@ def summary_markdown(df, cell_axes, name: str, measure: str = "strength", band_c
     for key, cell in df.groupby(cell_axes, sort=True):
         key = key if isinstance(key, tuple) else (key,)
         cell = cell.sort_values("seed", kind="stable")
-        b, o = bands.loc[key], osc.loc[key]
+        row = key if len(cell_axes) > 1 else key[0]  # pandas reads a 1-tuple as (rows, columns)
+        b, o = bands.loc[row], osc.loc[row]
         suffix = BAND_CONVENTIONS[band_convention][0]
         pattern = [f"s{int(seed)}: {n_l} L + {n_s} S" for seed, n_l, n_s in
                    zip(cell["seed"], _counts(cell[f"n_l_bands{suffix}"]), _counts(cell[f"n_s_bands{suffix}"]))]
