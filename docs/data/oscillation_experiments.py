@@ -300,7 +300,9 @@ def _cell_merging(m) -> str:
     to_l, to_r = mid.get(l1[0], 0.0), mid.get(l1[-1], 0.0)
     across = fate[l0[0]].get(l1[-1], 0.0) + fate[l0[-1]].get(l1[0], 0.0)
     side = "left" if to_l > to_r else "right"
-    holds = min(to_l, to_r) == 0.0 and across == 0.0
+    # the paper's own tolerances (Fig. 5): > 99 % of the middle band's grains in L-bands to one side,
+    # < 1 % of an outer band dragged across
+    holds = min(to_l, to_r) < 0.01 * (to_l + to_r) and across < 0.01
     return (f"middle L-band {100 * max(to_l, to_r):.1f} % to the {side}, {100 * min(to_l, to_r):.1f} % to the other "
             f"side; outer bands across: {100 * across:.1f} %: **{'agrees' if holds else 'disagrees'}**")
 
@@ -323,7 +325,7 @@ def experiments_table(measures: dict) -> str:
         + [_cell_halves(r, runs[r]) for r in ORDER],
         ["5c: an L-band moves at constant width, an S-band breathes at fixed position (band-limited rms)"]
         + [_cell_motion(r, runs[r]) for r in ORDER],
-        ["6: at the merging the middle L-band goes to one side, no outer band crosses"]
+        ["6: at the merging the middle L-band goes to one side (> 99 % of it in L-bands), no outer band crosses (< 1 %)"]
         + [_cell_merging(runs[r]) for r in ORDER],
     ]
     lines = ["| " + " | ".join(head) + " |", "| " + " | ".join("---" for _ in head) + " |"]
