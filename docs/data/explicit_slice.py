@@ -128,21 +128,17 @@ def remaining(x30, x100, x_ref, se30) -> dict:
 
 def core_maps(results: Path, folder: Path, figures: Path) -> None:
     from bandsim.analysis import core_map
-    from bandsim.plots import plot_core_map
 
+    experiments = _experiments()
     for run, law in RUNS.items():
         path = results / "runs" / run / "cs.nc"
         if not path.exists():
             continue
         with xr.open_dataset(path) as ds:
             ds = ds.load()
-        maps = core_map(ds, at=CORE_AT)
-        tmp = folder / f".core_map_{run}.nc.tmp"
-        maps.to_netcdf(tmp, encoding={v: {"zlib": True, "complevel": 4} for v in maps.data_vars
-                                      if maps[v].dtype != object})
-        os.replace(tmp, folder / f"core_map_{run}.nc")
-        plot_core_map(maps, figures / f"slice_core_map_{run}.png",
-                      title=f"10 cm slice, C's friction, {law}: S volume share over the cross-section")
+        experiments.keep_core_map(core_map(ds, at=CORE_AT), folder / f"core_map_{run}.nc",
+                                  figures / f"slice_core_map_{run}.png",
+                                  f"10 cm slice, C's friction, {law}: S volume share over the cross-section")
 
 
 def figures_of(ds: dict, figures: Path) -> None:
@@ -196,10 +192,7 @@ def compute(out: Path, snapshots: Path | None) -> dict:
     for run in RUNS:
         path = folder / f"core_map_{run}.nc"
         if path.exists():
-            with xr.open_dataset(path) as maps:
-                runs[run]["core_map_index"] = {
-                    f"{float(t):g}": {str(k): _float(maps["core_index"].sel(time=t, band=k).item())
-                                      for k in maps["band"].values} for t in maps["time"].values}
+            runs[run]["core_map_index"] = experiments.core_map_index(path)
     figures_of(ds, figures)
     tmp = folder / ".slice.json.tmp"
     tmp.write_text(json.dumps(measures, indent=1) + "\n")

@@ -123,11 +123,28 @@ def _snapshot_file(dirs, run_id: str) -> Path | None:
     return None
 
 
+def keep_core_map(maps: xr.Dataset, path: Path, figure: Path, title: str) -> None:
+    """Write ``core_map``'s Dataset to ``path`` (zlib, through a temporary name) and draw it to ``figure``."""
+    from bandsim.plots import plot_core_map
+
+    tmp = path.with_name(f".{path.name}.tmp")
+    maps.to_netcdf(tmp, encoding={v: {"zlib": True, "complevel": 4} for v in maps.data_vars
+                                  if maps[v].dtype != object})
+    os.replace(tmp, path)
+    plot_core_map(maps, figure, title=title)
+
+
+def core_map_index(path: Path) -> dict:
+    """{time (rev): {band kind: index}} of a kept core map."""
+    with xr.open_dataset(path) as maps:
+        return {f"{float(t):g}": {str(b): _float(maps["core_index"].sel(time=t, band=b).item())
+                                  for b in maps["band"].values} for t in maps["time"].values}
+
+
 def from_snapshots(dirs, folder: Path, figures: Path, measures: dict) -> None:
     """Cross-section maps of the radial core, and the merging shares of an explicit run that merged,
     from the snapshot-bearing files, kept small."""
     from bandsim.analysis import core_map, merging_shares
-    from bandsim.plots import plot_core_map
 
     for run, (run_id, what) in SNAPSHOT_RUNS.items():
         path = _snapshot_file(dirs, run_id)
@@ -138,12 +155,8 @@ def from_snapshots(dirs, folder: Path, figures: Path, measures: dict) -> None:
         at = [a for a in CORE_AT if a <= float(ds["snapshot_rotation"].max()) + 0.5]
         maps = core_map(ds, at=at).assign_attrs(source=f"{run_id}: {what}",
                                                  engine_digest=str(ds.attrs.get("engine_digest", "")))
-        tmp = folder / f".core_map_{run}.nc.tmp"
-        maps.to_netcdf(tmp, encoding={v: {"zlib": True, "complevel": 4} for v in maps.data_vars
-                                      if maps[v].dtype != object})
-        os.replace(tmp, folder / f"core_map_{run}.nc")
-        plot_core_map(maps, figures / f"core_map_{run}.png",
-                      title=f"{run} ({RUNS[run][1]}; {what}): S volume share over the cross-section")
+        keep_core_map(maps, folder / f"core_map_{run}.nc", figures / f"core_map_{run}.png",
+                      f"{run} ({RUNS[run][1]}; {what}): S volume share over the cross-section")
         if run in ("B_explicit", "C_explicit") and measures["runs"][run]["first_2L1S_after_rev"] is not None:
             shares = merging_shares(ds, MERGING_T0)
             tmp = folder / f".merging_{run}.json.tmp"
@@ -199,9 +212,7 @@ def compute(out: Path, snapshot_dirs) -> dict:
         if path.exists():
             with xr.open_dataset(path) as maps:
                 measures["runs"][r]["core_map_source"] = str(maps.attrs.get("source", ""))
-                measures["runs"][r]["core_map_index"] = {
-                    f"{float(t):g}": {str(b): _float(maps["core_index"].sel(time=t, band=b).item())
-                                      for b in maps["band"].values} for t in maps["time"].values}
+            measures["runs"][r]["core_map_index"] = core_map_index(path)
     figures_of(ds, measures, figures)
     tmp = folder / ".experiments.json.tmp"
     tmp.write_text(json.dumps(measures, indent=1) + "\n")
