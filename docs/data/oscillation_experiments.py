@@ -3,13 +3,15 @@ at t_c/10 and with the paper's explicit friction at t_c/30, claim by claim, from
 
     python docs/data/oscillation_experiments.py [--snapshots DIR] [--out docs]
 
-Reads docs/data/reproduce/{B,C}.nc (implicit, 150 rev) and docs/data/reproduce_explicit/
+Reads docs/data/reproduce/{B,C}.nc (implicit, 150 rev), docs/data/reproduce_explicit/
 {B,C}_explicit.nc (explicit; a record that ends before its configured revolutions says so in its
-``complete`` and ``stop_reason``). ``--snapshots DIR [DIR ...]``: folders holding run files with
+``complete`` and ``stop_reason``) and docs/data/reproduce_seeds/{B,C}_s{2,3}.nc (implicit, seeds 2
+and 3; the table shows C's, B's are their controls; docs/data/reproduce_seeds.py pools the seeds).
+``--snapshots DIR [DIR ...]``: folders holding run files with
 particle snapshots (DIR/<id>.nc or a study's DIR/runs/<id>/cs.nc; ids in ``SNAPSHOT_RUNS``: the
-explicit runs themselves, and for B and C the 40-rev reruns of config/reproduce_core.yaml, since
-the kept implicit records have none) for the cross-section maps of the radial core and, for an
-explicit run that merged, the merging shares; the maps and shares are kept in
+explicit and seed runs themselves, and for B and C the 40-rev reruns of config/reproduce_core.yaml,
+since the kept implicit records have none) for the cross-section maps of the radial core and, for a
+run itself that merged, the merging shares; the maps and shares are kept in
 docs/data/reproduce_explicit/ (core_map_<run>.nc, merging_<run>.json), so later renders need no
 snapshots.
 Everything goes through bandsim.analysis: each run's window before its first merging
@@ -40,12 +42,17 @@ RUNS = {
     "C": ("reproduce/C.nc", "implicit, t_c/10", "B"),
     "B_explicit": ("reproduce_explicit/B_explicit.nc", "explicit, t_c/30", None),
     "C_explicit": ("reproduce_explicit/C_explicit.nc", "explicit, t_c/30", "B_explicit"),
+    # seeds 2 and 3 (config/reproduce_seeds.yaml); C's control is B of the same seed
+    "B_s2": ("reproduce_seeds/B_s2.nc", "implicit, t_c/10, seed 2", None),
+    "B_s3": ("reproduce_seeds/B_s3.nc", "implicit, t_c/10, seed 3", None),
+    "C_s2": ("reproduce_seeds/C_s2.nc", "implicit, t_c/10, seed 2", "B_s2"),
+    "C_s3": ("reproduce_seeds/C_s3.nc", "implicit, t_c/10, seed 3", "B_s3"),
 }
 CORE_AT = (5.0, 20.0, 40.0)  # rev: the cross-section maps
 # run -> the id of its snapshot-bearing run file, and what that file is
 SNAPSHOT_RUNS = {"B": ("B_core", "rerun to 40 rev"), "C": ("C_core", "rerun to 40 rev"),
-                 "B_explicit": ("B_explicit", "the run"), "C_explicit": ("C_explicit", "the run")}
-MERGING_T0 = 40.0  # rev: the merging shares' first snapshot, as docs/data/reproduction.py
+                 **{r: (r, "the run") for r in ("B_explicit", "C_explicit", "B_s2", "B_s3", "C_s2", "C_s3")}}
+MERGING_T0 = 40.0  # rev: the merging shares' first snapshot, as docs/data/reproduction.py (when it precedes the merging)
 PERIODS = ((2.0, 5.0), (2.0, 10.0))  # rev: the comparative test's bands
 
 
@@ -69,18 +76,25 @@ def _patterns(ds) -> dict:
     return dict(first_3L2S_rev=birth, first_2L1S_after_rev=merged)
 
 
+def core_10_40rev(ds) -> float:
+    """The radial index in the L-band slices, mean over 10-40 rev (or to the end of a shorter record)."""
+    from bandsim.analysis import radial_core_series
+
+    core = radial_core_series(ds)
+    rot = core["rotation"].to_numpy(float)
+    late = (rot >= 10.0) & (rot <= min(40.0, float(rot.max())))
+    return float(np.nanmean(core["core_l_bands"].to_numpy(float)[late]))
+
+
 def run_measures(ds) -> dict:
     """Every measure of one run the table quotes (module docstring)."""
     from bandsim.analysis import (analyze_dataset, core_index_early, halves_band_variance, paper_descriptors,
-                                  pre_merging_window, radial_core_series)
+                                  pre_merging_window)
 
     window = tuple(float(w) for w in pre_merging_window(ds))
     m = analyze_dataset(ds, window=window)
     desc = paper_descriptors(ds, window)
     var = halves_band_variance(ds, window)
-    core = radial_core_series(ds)
-    rot = core["rotation"].to_numpy(float)
-    late = (rot >= 10.0) & (rot <= min(40.0, float(rot.max())))
     out = dict(
         revolutions=float(ds["rotation"].max()), complete=bool(int(ds.attrs.get("complete", 1))),
         engine_digest=str(ds.attrs.get("engine_digest", "")), window=list(window), **_patterns(ds),
@@ -92,7 +106,7 @@ def run_measures(ds) -> dict:
         halves_variance_2_10rev=var["delta_seg_halves_variance_2_10rev"],
         **{k: desc[k] for k in ("l_band_position_rms_m", "l_band_width_rms_m", "s_band_position_rms_m",
                                 "s_band_width_rms_m")},
-        core_l_bands_10_40rev=float(np.nanmean(core["core_l_bands"].to_numpy(float)[late])),
+        core_l_bands_10_40rev=core_10_40rev(ds),
         **core_index_early(ds),
         cap_layers=[m["cap_layer_left"], m["cap_layer_right"]],
         cap_s_shares=[m["cap_s_share_left"], m["cap_s_share_right"]], cap_s_share_bed=m["cap_s_share_bed"],
@@ -124,14 +138,16 @@ def _snapshot_file(dirs, run_id: str) -> Path | None:
 
 
 def keep_core_map(maps: xr.Dataset, path: Path, figure: Path, title: str) -> None:
-    """Write ``core_map``'s Dataset to ``path`` (zlib, through a temporary name) and draw it to ``figure``."""
+    """Write ``core_map``'s Dataset to ``path`` (zlib, through a temporary name) and draw it to
+    ``figure`` (None: not drawn)."""
     from bandsim.plots import plot_core_map
 
     tmp = path.with_name(f".{path.name}.tmp")
     maps.to_netcdf(tmp, encoding={v: {"zlib": True, "complevel": 4} for v in maps.data_vars
                                   if maps[v].dtype != object})
     os.replace(tmp, path)
-    plot_core_map(maps, figure, title=title)
+    if figure is not None:
+        plot_core_map(maps, figure, title=title)
 
 
 def core_map_index(path: Path) -> dict:
@@ -155,10 +171,15 @@ def from_snapshots(dirs, folder: Path, figures: Path, measures: dict) -> None:
         at = [a for a in CORE_AT if a <= float(ds["snapshot_rotation"].max()) + 0.5]
         maps = core_map(ds, at=at).assign_attrs(source=f"{run_id}: {what}",
                                                  engine_digest=str(ds.attrs.get("engine_digest", "")))
-        keep_core_map(maps, folder / f"core_map_{run}.nc", figures / f"core_map_{run}.png",
+        keep_core_map(maps, folder / f"core_map_{run}.nc",
+                      figures / f"core_map_{run}.png" if run in ORDER else None,
                       f"{run} ({RUNS[run][1]}; {what}): S volume share over the cross-section")
-        if run in ("B_explicit", "C_explicit") and measures["runs"][run]["first_2L1S_after_rev"] is not None:
-            shares = merging_shares(ds, MERGING_T0)
+        merged = measures["runs"][run]["first_2L1S_after_rev"]
+        if what == "the run" and merged is not None:
+            # from 40 rev, or from the last snapshot 5 rev or more before an earlier merging
+            revs = np.asarray(ds["snapshot_rotation"].values, float)
+            t0 = MERGING_T0 if merged >= MERGING_T0 + 5.0 else float(revs[revs <= merged - 5.0].max())
+            shares = merging_shares(ds, t0)
             tmp = folder / f".merging_{run}.json.tmp"
             tmp.write_text(json.dumps(shares, indent=2) + "\n")
             os.replace(tmp, folder / f"merging_{run}.json")
@@ -205,7 +226,8 @@ def compute(out: Path, snapshot_dirs) -> dict:
     if snapshot_dirs:
         from_snapshots(snapshot_dirs, folder, figures, measures)
     for r in RUNS:
-        merging = (DATA / "reproduce" / f"merging_{r}.json", folder / f"merging_{r}.json")[r.endswith("explicit")]
+        # the kept implicit records' shares are docs/data/reproduction.py's; the others' come from their snapshots
+        merging = DATA / "reproduce" / f"merging_{r}.json" if r in ("B", "C") else folder / f"merging_{r}.json"
         if merging.exists():
             measures["runs"][r]["merging"] = json.loads(merging.read_text())
         path = folder / f"core_map_{r}.nc"
@@ -213,6 +235,11 @@ def compute(out: Path, snapshot_dirs) -> dict:
             with xr.open_dataset(path) as maps:
                 measures["runs"][r]["core_map_source"] = str(maps.attrs.get("source", ""))
             measures["runs"][r]["core_map_index"] = core_map_index(path)
+    # the 40-rev reruns behind the implicit records' maps (config/reproduce_core.yaml)
+    for r, (run_id, what) in SNAPSHOT_RUNS.items():
+        if what == "rerun to 40 rev":
+            with xr.open_dataset(DATA / "reproduce_core" / f"{run_id}.nc") as rerun:
+                measures["runs"][r]["rerun_core_l_bands_10_40rev"] = core_10_40rev(rerun.load())
     figures_of(ds, measures, figures)
     tmp = folder / ".experiments.json.tmp"
     tmp.write_text(json.dumps(measures, indent=1) + "\n")
@@ -221,7 +248,7 @@ def compute(out: Path, snapshot_dirs) -> dict:
 
 
 # ---- the table ----------------------------------------------------------------------------------
-ORDER = ("B", "C", "B_explicit", "C_explicit")
+ORDER = ("B", "C", "B_explicit", "C_explicit", "C_s2", "C_s3")  # the table's columns (B_s2, B_s3: controls only)
 
 
 def _s(x: float, fmt: str = "+.3f") -> str:
@@ -330,8 +357,8 @@ def experiments_table(measures: dict) -> str:
         ["4: S-bands at the end caps (layer touching each cap)"] + [_cell_caps(runs[r]) for r in ORDER],
         ["5a: the 1 % test before the merging: C oscillates, B does not (strength / threshold)"]
         + [_cell_test(r, runs[r]) for r in ORDER],
-        ["5a: the paper's comparison, C's spectrum against B's (\"a neat peak for run C and none for run B\")",
-         "(control)", _cell_comparative(pairs["C"]), "(control)", _cell_comparative(pairs["C_explicit"])],
+        ["5a: the paper's comparison, C's spectrum against B's (\"a neat peak for run C and none for run B\")"]
+        + [_cell_comparative(pairs[r]) if r in pairs else "(control)" for r in ORDER],
         ["5b: Δseg_left and Δseg_right oscillate out of phase in C (detrended, periods 2–10 rev)"]
         + [_cell_halves(r, runs[r]) for r in ORDER],
         ["5c: an L-band moves at constant width, an S-band breathes at fixed position (band-limited rms)"]
@@ -359,9 +386,13 @@ def doc_values(folder: Path) -> dict:
         out[f"experiments.{run}.halves_correlation"] = _s(m["halves_correlation"], "+.2f")
         out[f"experiments.{run}.halves_phase_deg"] = _s(m["halves_phase_deg"], ".0f")
         out[f"experiments.{run}.core_10_40rev"] = _s(m["core_l_bands_10_40rev"], "+.2f")
+        if "rerun_core_l_bands_10_40rev" in m:
+            out[f"experiments.{run}.rerun_core_10_40rev"] = _s(m["rerun_core_l_bands_10_40rev"], "+.2f")
         merged = m["first_2L1S_after_rev"]
         out[f"experiments.{run}.merging"] = (f"{merged:g} rev" if merged is not None
                                              else f"not by {m['revolutions']:.0f} rev")
+    shares = [100 * x for m in runs.values() for x in m["cap_s_shares"]]
+    out["experiments.cap_s_share_range"] = f"{min(shares):.1f}–{max(shares):.1f} %"
     for run, p in pairs.items():
         for band in ("2-5", "2-10"):
             out[f"experiments.{run}.ratio_{band}"] = f"{p[band]['ratio']:.1f}"

@@ -16,7 +16,7 @@ Two markers, in README.md and docs/*.md:
 Nothing here simulates: each table is rendered from the CSV and JSON files that the scripts named
 in its doc wrote (benchmarks/readme_figures.sh for speed, the accuracy and end-cap studies'
 summaries, docs/data/reproduction.py, docs/data/oscillation_experiments.py, docs/data/explicit_slice.py,
-benchmarks/analysis_rates.py,
+docs/data/reproduce_seeds.py, benchmarks/analysis_rates.py,
 docs/data/calls_old_new.py).
 tests/test_docs_tables.py runs the check. Files are rewritten through a temporary name.
 """
@@ -101,7 +101,8 @@ def speed_tables() -> dict:
 def reproduction_tables() -> dict:
     return {**_module(DATA / "reproduction.py").doc_tables(DATA / "reproduce"),
             **_module(DATA / "oscillation_experiments.py").doc_tables(DATA / "reproduce_explicit"),
-            **_module(DATA / "explicit_slice.py").doc_tables(DATA / "explicit_slice")}
+            **_module(DATA / "explicit_slice.py").doc_tables(DATA / "explicit_slice"),
+            **_module(DATA / "reproduce_seeds.py").doc_tables(DATA / "reproduce_seeds")}
 
 
 def _accuracy_table(df: pd.DataFrame) -> str:
@@ -334,7 +335,8 @@ def values() -> dict:
     return {**_speed_values(), **_accuracy_values(), **_reproduction_values(), **_endwalls_values(),
             **_model_values(), **_study_values(),
             **_module(DATA / "oscillation_experiments.py").doc_values(DATA / "reproduce_explicit"),
-            **_module(DATA / "explicit_slice.py").doc_values(DATA / "explicit_slice")}
+            **_module(DATA / "explicit_slice.py").doc_values(DATA / "explicit_slice"),
+            **_module(DATA / "reproduce_seeds.py").doc_values(DATA / "reproduce_seeds")}
 
 
 # ---- check and write ----------------------------------------------------------------------------
