@@ -163,7 +163,10 @@ def test_smoke_runs_longest_first_and_shows_the_time_left(smoke):
     assert max(started[r] for r in long_runs) <= min(started[r] for r in short_runs), started
     lines = re.findall(r"^study smoke: (\d+) of 8 simulations done.*$", out, flags=re.M)
     assert lines[0] == "0" and lines[-1] == "8" and len(lines) == 9, lines  # at start, then after each run
-    assert re.search(r"^study smoke: 3 of 8 simulations done.*; about .* left on \d+ cores?", out, flags=re.M)
+    # two runs that end together may both print the later count, so no particular count is sure to
+    # appear; every line before the last must give the time left
+    partial = re.findall(r"^study smoke: [1-7] of 8 simulations done.*$", out, flags=re.M)
+    assert partial and all(re.search(r"; about .* left on \d+ cores? \(the finished runs took", x) for x in partial), partial
 
 
 def test_smoke_report_has_every_figure_with_caption(smoke):
