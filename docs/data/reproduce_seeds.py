@@ -69,15 +69,13 @@ def own_window_powers(ds, window) -> dict:
     return halves_band_variance(ds, tuple(window), bands=PERIODS)
 
 
-def comparisons(ds: dict, measures: dict) -> dict:
+def comparisons(ds: dict, measures: dict, pairs: dict) -> dict:
     from bandsim.analysis import comparative_oscillation
     from bandsim.analysis.comparative import common_window
 
-    out = {}
-    for c, b in zip(CONTRAST, CONTROL):
-        window = common_window([ds[c], ds[b]])
-        out[f"seed {RUNS[c][1]}"] = {f"{p[0]:g}-{p[1]:g}": _test(comparative_oscillation([ds[c]], [ds[b]], window, p))
-                                     for p in PERIODS}
+    # seed for seed: oscillation_experiments.py's pairs (C against B of its seed, their common window)
+    out = {f"seed {RUNS[c][1]}": {band: dict(pairs[c][band], window_rev=pairs[c]["window"]) for band in ("2-5", "2-10")}
+           for c in CONTRAST}
     window = common_window([ds[r] for r in CONTRAST + CONTROL])
     out["three seeds, common window"] = {
         f"{p[0]:g}-{p[1]:g}": _test(comparative_oscillation([ds[r] for r in CONTRAST], [ds[r] for r in CONTROL],
@@ -124,8 +122,9 @@ def figures_of(ds: dict, result: dict, figures: Path) -> None:
 
 def compute(out: Path) -> dict:
     folder, figures = out / "data" / FOLDER, out / "figures"
-    experiments = json.loads((out / "data" / "reproduce_explicit" / "experiments.json").read_text())["runs"]
-    missing = [r for r in RUNS if r not in experiments]
+    saved = json.loads((out / "data" / "reproduce_explicit" / "experiments.json").read_text())
+    experiments = saved["runs"]
+    missing = [r for r in RUNS if r not in experiments] + [c for c in CONTRAST if c not in saved["pairs"]]
     if missing:
         raise ValueError(f"experiments.json lacks {missing}: run docs/data/oscillation_experiments.py first")
     ds = {r: xr.open_dataset(DATA / f).load() for r, (f, _) in RUNS.items()}
@@ -133,7 +132,7 @@ def compute(out: Path) -> dict:
         if int(d.attrs.get("seed", -1)) != RUNS[r][1]:
             raise ValueError(f"{RUNS[r][0]}: seed {d.attrs.get('seed')}, expected {RUNS[r][1]}")
     measures = {r: dict(experiments[r], seed=RUNS[r][1]) for r in RUNS}
-    result = {"runs": measures, "comparative": comparisons(ds, measures)}
+    result = {"runs": measures, "comparative": comparisons(ds, measures, saved["pairs"])}
     figures_of(ds, result, figures)
     tmp = folder / ".seeds.json.tmp"
     tmp.write_text(json.dumps(result, indent=1) + "\n")
