@@ -33,7 +33,7 @@ def soak(grains: int = 1000, steps: int = 1_000_000, rest_steps: int = 100_000, 
         ke_rot.append(system.kinetic_energy())
     wall_rot = time.perf_counter() - t0
     rho = np.hypot(system.pos[:, 0], system.pos[:, 1])
-    inside = bool((rho <= cfg.R_d).all() and (system.pos[:, 2] >= 0).all()
+    inside = bool((rho <= cfg.resolved.drum_radius).all() and (system.pos[:, 2] >= 0).all()
                   and (system.pos[:, 2] <= cfg.drum_length).all())
     finite = bool(np.isfinite(system.pos).all() and np.isfinite(system.vel).all())
     # stop the drum: the bed must come to rest, its mechanical energy never growing

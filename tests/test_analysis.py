@@ -609,11 +609,13 @@ def test_partial_delta_seg_paper_and_half_normalised():
     row = delta_seg_series(ds).iloc[0]
     assert row["delta_seg"] == pytest.approx(1.5, abs=1e-9)
     assert (row["delta_seg_left_paper"], row["delta_seg_right_paper"]) == (pytest.approx(1.0), pytest.approx(0.5))
-    assert (row["delta_seg_left_halfnorm"], row["delta_seg_right_halfnorm"]) == (pytest.approx(2.0),
-                                                                                 pytest.approx(1.0))
-    assert row["delta_seg_left"] == row["delta_seg_left_halfnorm"]  # the earlier name, unchanged
-    left, right = delta_seg_halves(cs, z, syn.DRUM_LENGTH, convention="paper")
+    assert (row["delta_seg_left"], row["delta_seg_right"]) == (pytest.approx(2.0), pytest.approx(1.0))
+    assert not any(c.endswith("_halfnorm") for c in delta_seg_series(ds).columns)  # one name per half
+    left, right = delta_seg_halves(cs, z, syn.DRUM_LENGTH, normalise="paper")
     assert float(left[0] + right[0]) == pytest.approx(float(delta_seg(cs, z, syn.DRUM_LENGTH)[0]))
+    for old in ("drum", "halfnorm"):  # the earlier vocabularies: an error naming the allowed ones
+        with pytest.raises(ValueError, match="allowed: 'range', 'paper'"):
+            delta_seg_halves(cs, z, syn.DRUM_LENGTH, normalise=old)
 
 
 # ---- schema v2: cap layers and the radial core ---------------------------------------------------

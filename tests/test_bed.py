@@ -19,7 +19,7 @@ def settled():
 
 def _inside(s, cfg):
     rho = np.hypot(s.pos[:, 0], s.pos[:, 1])
-    return (rho <= cfg.R_d).all() and (s.pos[:, 2] > 0).all() and (s.pos[:, 2] < cfg.drum_length).all()
+    return (rho <= cfg.resolved.drum_radius).all() and (s.pos[:, 2] > 0).all() and (s.pos[:, 2] < cfg.drum_length).all()
 
 
 def _weight_on_cylinder_springs(s, cfg):
@@ -30,7 +30,7 @@ def _weight_on_cylinder_springs(s, cfg):
     large = s.species == SPECIES_LARGE
     k = np.where(large, table["LW"]["k"], table["SW"]["k"])
     rho = np.hypot(s.pos[:, 0], s.pos[:, 1])
-    delta = rho + s.radius - cfg.R_d
+    delta = rho + s.radius - cfg.resolved.drum_radius
     touching = delta > 0
     lift = np.sum(k[touching] * delta[touching] * -s.pos[touching, 1] / rho[touching])
     weight = (np.sum(large) * cfg.mass_large + np.sum(~large) * cfg.mass_small) * cfg.gravity
@@ -50,7 +50,7 @@ def test_rain_places_grains_without_overlap():
     pos, radius, species = rain(cfg, np.random.default_rng(1))
     from scipy.spatial import cKDTree
 
-    pairs = cKDTree(pos).query_pairs(2 * cfg.R_L, output_type="ndarray")
+    pairs = cKDTree(pos).query_pairs(2 * cfg.resolved.r_large, output_type="ndarray")
     d = np.linalg.norm(pos[pairs[:, 0]] - pos[pairs[:, 1]], axis=1)
     assert (d >= radius[pairs[:, 0]] + radius[pairs[:, 1]]).all()
     assert (species == 0).sum() == cfg.n_small and (species == 1).sum() == cfg.n_large
@@ -122,5 +122,5 @@ def test_fill_settles_in_any_drum_at_any_accepted_time_step(drum_radius, fill, d
     s = prepare(cfg)
     assert s.worst_overlap < cfg.impact_overlap
     r = np.hypot(s.pos[:, 0], s.pos[:, 1])
-    assert s.n == cfg.n_small + cfg.n_large and (r + s.radius - cfg.R_d < cfg.impact_overlap * cfg.r_small).all()
+    assert s.n == cfg.n_small + cfg.n_large and (r + s.radius - cfg.resolved.drum_radius < cfg.impact_overlap * cfg.r_small).all()
     assert ((s.pos[:, 2] > 0) & (s.pos[:, 2] < cfg.drum_length)).all()

@@ -71,7 +71,7 @@ def test_oblique_wall_impact_against_impulse_solution(pair, mu, angle, spin, reg
     cfg = RunConfig(mu_sw=mu, mu_lw=mu)
     r = collide(pair, speed=0.5, angle_deg=angle, spin=spin, config=cfg)
     assert r["regime"] == regime
-    r_grain = cfg.r_small if pair == "SW" else cfg.R_L
+    r_grain = cfg.r_small if pair == "SW" else cfg.resolved.r_large
     theta = math.radians(angle)
     v_n, v_t = 0.5 * math.cos(theta), 0.5 * math.sin(theta)
     m_t_over_m = 2.0 / 7.0

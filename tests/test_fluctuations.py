@@ -151,7 +151,7 @@ def test_descriptors_l_band_moves_s_band_breathes_neighbours_out_of_phase():
 
 def test_descriptor_series_and_spectra_columns():
     series = descriptor_series(syn.oscillating_positions(period_rev=5.0, n_rev=40.0, seed=0), (10.0, 40.0))
-    assert {"rotation", "delta_seg_left", "delta_seg_right", "band1_L_centre_m", "band2_S_width_m"} <= set(series)
+    assert {"rotation", "delta_seg_left_paper", "delta_seg_right_paper", "band1_L_centre_m", "band2_S_width_m"} <= set(series)
     spectra = descriptor_spectra(series)
     assert {"frequency_per_rev", "period_rev", "band1_L_centre_m"} <= set(spectra)
     peak = spectra.loc[spectra["band1_L_centre_m"].idxmax(), "period_rev"]

@@ -18,7 +18,7 @@ def _incline(mu, theta_deg, species=SPECIES_SMALL, t_run=0.12):
     cfg = RunConfig(mu_sw=mu, mu_lw=mu)
     th = math.radians(theta_deg)
     g = (G * math.sin(th), 0.0, -G * math.cos(th))
-    r = cfg.r_small if species == SPECIES_SMALL else cfg.R_L
+    r = cfg.r_small if species == SPECIES_SMALL else cfg.resolved.r_large
     m = cfg.density * 4 / 3 * math.pi * r**3
     k = cfg.k0 * r / cfg.r0
     z0 = r - m * G * math.cos(th) / k  # static overlap
@@ -61,7 +61,7 @@ def test_slides_when_friction_is_too_small(theta):
 
 
 def _lattice_gas(cfg, drum_radius, drum_length, speed, seed):
-    h = 2 * cfg.R_L * 1.05
+    h = 2 * cfg.resolved.r_large * 1.05
     pts = [(x, y, z)
            for x in np.arange(-drum_radius + h, drum_radius - h, h)
            for y in np.arange(-drum_radius + h, drum_radius - h, h)
@@ -70,7 +70,7 @@ def _lattice_gas(cfg, drum_radius, drum_length, speed, seed):
     rng = np.random.default_rng(seed)
     pos = np.array(pts)
     species = (rng.random(len(pos)) < 0.5).astype(np.int64)
-    radius = np.where(species == SPECIES_LARGE, cfg.R_L, cfg.r_small)
+    radius = np.where(species == SPECIES_LARGE, cfg.resolved.r_large, cfg.r_small)
     vel = rng.normal(0.0, speed, (len(pos), 3))
     omega = rng.normal(0.0, speed / cfg.r_small, (len(pos), 3))
     return pos, radius, species, vel, omega
@@ -105,7 +105,7 @@ def test_corner_contact_balances_both_walls():
     friction the split between the two walls is statically indeterminate): each overlap is
     m g / (sqrt(2) k) within 0.1 %, so a 10 % error in the walls' k or in gravity fails it."""
     cfg = RunConfig(mu_sw=0.0, mu_lw=0.0)
-    r = cfg.R_L
+    r = cfg.resolved.r_large
     g = (0.0, -G / math.sqrt(2), -G / math.sqrt(2))
     rd = 0.05
     s = System(cfg, np.array([[0.0, -(rd - r) + 1e-4, r + 2e-4]]), [r],

@@ -21,11 +21,11 @@ NOTES = {
 
 def test_defaults_are_the_papers():
     c = RunConfig()
-    assert (c.r_small, c.R_L, c.density) == (2.4e-3, 4.8e-3, 600.0)
+    assert (c.r_small, c.resolved.r_large, c.density) == (2.4e-3, 4.8e-3, 600.0)
     assert (c.r0, c.k0, c.gamma0, c.gamma_t) == (4e-3, 400.0, 0.012, 6.0)
-    assert c.R_d == pytest.approx(40 * 2.4e-3)
+    assert c.resolved.drum_radius == pytest.approx(40 * 2.4e-3)
     assert c.rotation_rate == 0.5 and c.dt_fraction == 30
-    assert c.mu_small_large == pytest.approx(0.5 * (c.mu_ss + c.mu_ll))
+    assert c.resolved.mu_sl == pytest.approx(0.5 * (c.mu_ss + c.mu_ll))
     # equal total volumes: N_S = 8 N_L
     assert c.n_small == pytest.approx(8 * c.n_large, rel=2e-3)
 
@@ -155,15 +155,33 @@ def test_schema_and_validation_agree_at_every_bound(name):
                 RunConfig.from_dict({name: value})
 
 
+def test_one_name_per_parameter_and_a_resolved_record():
+    """Each parameter has one name: the key; its value in force is on cfg.resolved under the same
+    name; the names once used for the resolved values are refused in a config, naming the key."""
+    c = RunConfig(r_small=2e-3, slice_width=0.01)
+    res = c.resolved
+    assert (res.r_large, res.drum_radius, res.skin, res.slice_width) == (4e-3, pytest.approx(0.08),
+                                                                       pytest.approx(0.8e-3), 0.01)
+    assert (c.r_large, c.drum_radius, c.skin) == (None, None, None)  # the config as written
+    assert res.n_grains == c.n_small + c.n_large and res.max_overlap == c.max_overlap
+    assert set(res.to_dict()) == set(c.to_dict())
+    for attr in ("R_L", "R_d", "skin_m", "slice_width_m", "mu_small_large", "mu_cap_small", "mu_cap_large"):
+        assert not hasattr(c, attr)
+    for old, new in (("R_L", "r_large"), ("R_d", "drum_radius"), ("skin_m", "skin"),
+                     ("slice_width_m", "slice_width"), ("mu_small_large", "mu_sl")):
+        with pytest.raises(ConfigError, match=f"key '{old}' is not a parameter; the key is '{new}'"):
+            RunConfig.from_dict({old: 0.01})
+
+
 def test_new_keys_resolve_and_validate():
     c = RunConfig(mu_sw=0.4, mu_lw=0.7)
-    assert (c.mu_cap_small, c.mu_cap_large) == (0.4, 0.7)  # null -> the cylinder's values
+    assert (c.resolved.mu_cap_s, c.resolved.mu_cap_l) == (0.4, 0.7)  # null -> the cylinder's values
     c = RunConfig.from_dict({"mu_cap_s": 0.1, "mu_cap_l": 1.0, "caps_rotate": False,
                              "friction_solver": "explicit",
                              "snapshot_revolutions": [0, 1, 2], "revolutions": 2})
-    assert (c.mu_cap_small, c.mu_cap_large, c.caps_rotate, c.friction_solver) == (0.1, 1.0, False, "explicit")
+    assert (c.resolved.mu_cap_s, c.resolved.mu_cap_l, c.caps_rotate, c.friction_solver) == (0.1, 1.0, False, "explicit")
     assert c.snapshot_revolutions == (0.0, 1.0, 2.0) and c.to_dict()["snapshot_revolutions"] == [0.0, 1.0, 2.0]
-    r = c.resolved()
+    r = c.resolved.to_dict()
     assert (r["mu_cap_s"], r["mu_cap_l"], r["caps_rotate"], r["friction_solver"]) == (0.1, 1.0, False, "explicit")
     assert r["max_overlap"] == c.max_overlap and c.to_dict()["max_overlap"] is None and c.max_overlap_derived
     for data, words in [
@@ -332,7 +350,7 @@ def test_slices_and_cap_gap_bins():
     edges = c.slice_edges()
     assert edges[0] == 0 and edges[-1] == c.drum_length and len(edges) - 1 == round(0.4 / 9.6e-3)
     gaps = c.cap_gap_edges()
-    assert len(gaps) - 1 == 16 and gaps[1] == pytest.approx(0.6e-3) and gaps[-1] == pytest.approx(2 * c.R_L)
+    assert len(gaps) - 1 == 16 and gaps[1] == pytest.approx(0.6e-3) and gaps[-1] == pytest.approx(2 * c.resolved.r_large)
 
 
 def test_params_cli_prints_the_table_and_the_schema():

@@ -37,7 +37,7 @@ def test_slice_radial_means_about_each_slice_centroid():
 def test_cap_gap_counts_by_surface_gap():
     cfg = RunConfig(drum_length=0.1)
     gaps = cfg.cap_gap_edges()  # 16 bins of R_S / 4 = 0.6 mm
-    rs, rl, length = cfg.r_small, cfg.R_L, cfg.drum_length
+    rs, rl, length = cfg.r_small, cfg.resolved.r_large, cfg.drum_length
     z = np.array([rs + 0.1e-3,        # small, gap 0.1 mm at the left cap: bin 0
                   rs - 0.2e-3,        # small pressed into the left cap (g < 0): bin 0
                   rl + 0.7e-3,        # large, gap 0.7 mm at the left cap: bin 1
@@ -82,10 +82,10 @@ def _dataset(cfg: RunConfig, n_time=3, snapshots=True, **kw):
     snaps = None
     if snapshots:
         snaps = dict(time=[0.0, 0.4], rotation=[0.0, 0.2], position=rng.normal(size=(2, 5, 3)),
-                     species=[1, 0, 0, 0, 0], radius=[cfg.R_L] + [cfg.r_small] * 4)
+                     species=[1, 0, 0, 0, 0], radius=[cfg.resolved.r_large] + [cfg.r_small] * 4)
     extra = dict(n_small=4, n_large=1, dt=cfg.dt, steps=10, wall_time_s=1.0)
     return make_dataset(samples, 0.5 * (edges[1:] + edges[:-1]), 0.5 * (gaps[1:] + gaps[:-1]),
-                        cfg.resolved(), extra, snapshots=snaps, engine_digest="ab" * 32, z_edges=edges, **kw)
+                        cfg.resolved.to_dict(), extra, snapshots=snaps, engine_digest="ab" * 32, z_edges=edges, **kw)
 
 
 def test_dataset_follows_schema_2(tmp_path):

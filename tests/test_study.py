@@ -123,8 +123,8 @@ def test_default_study_maps_lengths_and_contrasts_and_smoke_is_tiny():
     limits = {k: PARAMETERS[k].json_schema() for k in ("mu_ss", "mu_ll", "mu_sl")}
     for run in default.runs.values():
         c = run.run_config
-        assert (c.R_d, c.fill_fraction) == (0.096, 0.2)  # the paper's radius and fill
-        for key, value in (("mu_ss", c.mu_ss), ("mu_ll", c.mu_ll), ("mu_sl", c.mu_small_large)):
+        assert (c.resolved.drum_radius, c.fill_fraction) == (0.096, 0.2)  # the paper's radius and fill
+        for key, value in (("mu_ss", c.mu_ss), ("mu_ll", c.mu_ll), ("mu_sl", c.resolved.mu_sl)):
             assert limits[key]["minimum"] <= value <= limits[key]["maximum"], (run.id, key, value)
     smoke = study.Study.from_file(REPO / "config" / "smoke.yaml")
     assert smoke.name == "smoke"
@@ -297,6 +297,12 @@ def test_grid_of_any_axes_with_derived_axes():
     ({"grid": {"fill_fraction": [0.2]}}, "seeds is missing"),
     ({"grid": {"friction_solver": ["explicit", "lammps"]}, "seeds": [1]}, "friction_solver"),
     ({"sweep": {"fill_fraction": [0.2]}, "seeds": [1]}, "sweep: (in the configuration) is now called grid:"),
+    ({"runs": {"B": {"R_d": 0.1}}}, "runs.B.R_d: (in the configuration) key 'R_d' is not a parameter; the key is "
+     "'drum_radius'"),
+    ({"grid": {"mu_small_large": [0.3]}, "seeds": [1]}, "grid.mu_small_large: (in the configuration) key "
+     "'mu_small_large' is not a parameter; the key is 'mu_sl'"),
+    ({"runs": {"B": {}}, "run": {"skin_m": 1e-3}}, "run.skin_m: (in the configuration) key 'skin_m' is not a "
+     "parameter; the key is 'skin'"),
     ({"runs": {"C": {"control": "B"}}}, "runs.C.control: 'B' is not another run"),
     ({"runs": {"C": {"control": "C"}}}, "runs.C.control: 'C' is not another run"),
     ({"name": "accuracy", "runs": {"B": {}}}, "name: 'accuracy' is reserved"),
@@ -352,14 +358,14 @@ def test_paper_reproduce_and_endwall_configs():
     assert rep.ids == ["B", "C"]
     for rid in rep.ids:
         c = rep.runs[rid].run_config
-        assert (c.R_d, c.drum_length, c.fill_fraction, c.sample_every_rev) == (0.096, 0.4, 0.2, 0.1)
+        assert (c.resolved.drum_radius, c.drum_length, c.fill_fraction, c.sample_every_rev) == (0.096, 0.4, 0.2, 0.1)
         assert c.revolutions >= 150 and {40.0, 75.0, 110.0} <= set(c.snapshot_revolutions)
         assert 12_500 <= c.n_small + c.n_large <= 13_500
     assert rep.runs["B"].seed == rep.runs["C"].seed
     walls = study.Study.from_file(REPO / "config" / "endwalls.yaml")
     caps = {(r.config["mu_cap_s"], r.config["fill_fraction"]) for r in walls.runs.values()}
     assert caps == {(m, f) for m in (0.1, 0.5, 1.0) for f in (0.2, 0.35)}
-    assert all(r.run_config.R_d == 0.096 and 20 <= r.run_config.revolutions <= 30 for r in walls.runs.values())
+    assert all(r.run_config.resolved.drum_radius == 0.096 and 20 <= r.run_config.revolutions <= 30 for r in walls.runs.values())
 
 
 def test_analysis_window_is_passed_to_the_analysis(monkeypatch):
@@ -511,8 +517,8 @@ def test_configs_for_the_long_runs():
     for rid, same in (("B_explicit", "B"), ("C_explicit", "C")):
         c, ref = explicit.runs[rid].run_config, rep.runs[same].run_config
         assert (c.friction_solver, c.dt_fraction, c.revolutions, c.sample_every_rev, c.seed) == ("explicit", 30, 100, 0.1, 1)
-        assert (c.mu_ss, c.mu_ll, c.mu_small_large, c.mu_sw, c.mu_lw, c.R_d, c.drum_length, c.fill_fraction) == \
-            (ref.mu_ss, ref.mu_ll, ref.mu_small_large, ref.mu_sw, ref.mu_lw, ref.R_d, ref.drum_length, ref.fill_fraction)
+        assert (c.mu_ss, c.mu_ll, c.resolved.mu_sl, c.mu_sw, c.mu_lw, c.resolved.drum_radius, c.drum_length, c.fill_fraction) == \
+            (ref.mu_ss, ref.mu_ll, ref.resolved.mu_sl, ref.mu_sw, ref.mu_lw, ref.resolved.drum_radius, ref.drum_length, ref.fill_fraction)
         assert list(c.snapshot_revolutions) == list(range(0, 101, 5))
     seeds = study.Study.from_file(REPO / "config" / "reproduce_seeds.yaml")
     assert sorted(seeds.ids) == ["B_s2", "B_s3", "C_s2", "C_s3"]
@@ -526,11 +532,11 @@ def test_configs_for_the_long_runs():
     assert laws == {("explicit", 30), ("explicit", 100), ("implicit", 10)}
     for r in sl.runs.values():
         c = r.run_config
-        assert (c.R_d, c.drum_length, c.fill_fraction, c.revolutions, c.mu_ss, c.mu_ll) == (0.096, 0.1, 0.2, 40, 0.3, 0.6)
+        assert (c.resolved.drum_radius, c.drum_length, c.fill_fraction, c.revolutions, c.mu_ss, c.mu_ll) == (0.096, 0.1, 0.2, 40, 0.3, 0.6)
         assert 3200 <= sl.estimate(r.id)["n_grains"] <= 3300
     leads = study.Study.from_file(REPO / "config" / "leads.yaml")
     cfg = {rid: r.run_config for rid, r in leads.runs.items()}
-    assert all((c.drum_length, c.R_d, c.revolutions, c.dt_fraction, c.friction_solver) == (0.2, 0.096, 30, 10, "implicit")
+    assert all((c.drum_length, c.resolved.drum_radius, c.revolutions, c.dt_fraction, c.friction_solver) == (0.2, 0.096, 30, 10, "implicit")
                for c in cfg.values())
     assert {c.rotation_rate for c in cfg.values()} == {0.25, 0.5, 1.0} and {c.fill_fraction for c in cfg.values()} == {0.2, 0.35}
     assert {round(c.mu_ss / c.mu_ll, 6) for c in cfg.values()} == {0.25, 0.5, 1.0, 2.0}

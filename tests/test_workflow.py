@@ -131,8 +131,7 @@ def test_smoke_study_outputs(smoke):
         assert metrics["analysis_window_source"] in ("pre_merging", "default")
         series = pd.read_csv(run_dir / "delta_seg.csv")
         assert list(series.columns) == ["rotation", "time_s", "delta_seg", "delta_seg_left", "delta_seg_right",
-                                        "delta_seg_left_paper", "delta_seg_right_paper",
-                                        "delta_seg_left_halfnorm", "delta_seg_right_halfnorm"]
+                                        "delta_seg_left_paper", "delta_seg_right_paper"]
         assert len(series) == metrics["n_samples"]
         cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
         assert not set(study.RUNTIME_KEYS) & set(cfg) and RunConfig.from_dict(cfg).to_dict()["seed"] == st.runs[rid].seed

@@ -64,10 +64,10 @@ def test_paper_runs_dry_run_with_cluster_resources(tmp_path):
     assert 50_000 <= grains["A"] <= 54_000 and 12_500 <= grains["B"] == grains["C"] <= 13_500
     a, b, c = (st.runs[r].run_config for r in st.ids)
     assert (a.drum_length, b.drum_length, c.drum_length) == (1.6, 0.4, 0.4)
-    assert a.R_d == b.R_d == 0.096 and a.fill_fraction == 0.2 and a.dt_fraction == 30 and a.sample_every_rev == 0.1
-    assert {a.mu_ss, a.mu_ll, a.mu_small_large, a.mu_sw, a.mu_lw} == {0.5}
-    assert {b.mu_ss, b.mu_ll, b.mu_small_large, b.mu_sw, b.mu_lw} == {0.6}
-    assert (c.mu_ss, c.mu_ll, c.mu_small_large, c.mu_sw, c.mu_lw, c.seed) == (0.3, 0.6, pytest.approx(0.45), 0.5, 0.5, b.seed)
+    assert a.resolved.drum_radius == b.resolved.drum_radius == 0.096 and a.fill_fraction == 0.2 and a.dt_fraction == 30 and a.sample_every_rev == 0.1
+    assert {a.mu_ss, a.mu_ll, a.resolved.mu_sl, a.mu_sw, a.mu_lw} == {0.5}
+    assert {b.mu_ss, b.mu_ll, b.resolved.mu_sl, b.mu_sw, b.mu_lw} == {0.6}
+    assert (c.mu_ss, c.mu_ll, c.resolved.mu_sl, c.mu_sw, c.mu_lw, c.seed) == (0.3, 0.6, pytest.approx(0.45), 0.5, 0.5, b.seed)
     assert 100 <= a.revolutions <= 1000
     rc, out = snakemake(["-n", "--cores", "16", "--configfile", "config/paper.yaml"], root)
     assert rc == 0, out[-4000:]

@@ -53,7 +53,7 @@ SMALL, LARGE = 0, 1
 def _bed(pos, vel, species, cfg):
     pos = np.atleast_2d(np.asarray(pos, float))
     species = np.asarray(species, dtype=np.int64)
-    radius = np.where(species == SMALL, cfg.r_small, cfg.R_L).astype(float)
+    radius = np.where(species == SMALL, cfg.r_small, cfg.resolved.r_large).astype(float)
     return dict(pos=pos, vel=np.atleast_2d(np.asarray(vel, float)), omega=np.zeros_like(pos),
                 radius=radius, species=species)
 
@@ -92,7 +92,7 @@ def _crossings(t, gap):
 
 def impact_cases(cfg, speed):
     """(name, pair type, bed, gap variable, normal-velocity variable, sign of v_n after)."""
-    rs, rl, rd, half = cfg.r_small, cfg.R_L, cfg.R_d, 0.5 * cfg.drum_length
+    rs, rl, rd, half = cfg.r_small, cfg.resolved.r_large, cfg.resolved.drum_radius, 0.5 * cfg.drum_length
     table = cfg.pair_table()
     cases = []
     for pair, (sa, sb) in (("SS", (SMALL, SMALL)), ("SL", (SMALL, LARGE)), ("LL", (LARGE, LARGE))):
@@ -137,7 +137,7 @@ def check_impacts(cfg, speed, divisions, workdir, limit_damping=True) -> list[di
 
 def decay_cases(cfg):
     """(name, pair, bed, sliding-velocity variable, 1/m_t (1/kg) with LAMMPS's lever arms)."""
-    rs, rl, rd, half = cfg.r_small, cfg.R_L, cfg.R_d, 0.5 * cfg.drum_length
+    rs, rl, rd, half = cfg.r_small, cfg.resolved.r_large, cfg.resolved.drum_radius, 0.5 * cfg.drum_length
     table = cfg.pair_table()
     ms, ml = cfg.mass_small, cfg.mass_large
     cases = []
@@ -214,7 +214,7 @@ def start_check(bed: dict, cfg, workdir, dt: float = 1e-7, steps: int = 1000) ->
     dv_l = last[:, 5:8] - bed["vel"]
     dw_l = last[:, 8:11] - bed["omega"]
     rho = np.hypot(bed["pos"][:, 0], bed["pos"][:, 1]) + bed["radius"]
-    wall = rho > cfg.R_d - 0.05 * cfg.r_small  # grains touching the cylinder
+    wall = rho > cfg.resolved.drum_radius - 0.05 * cfg.r_small  # grains touching the cylinder
 
     def rel(a, b):
         return float(np.linalg.norm(a - b, axis=1).sum() / np.linalg.norm(b, axis=1).sum())

@@ -116,7 +116,7 @@ def describe_scenes(args, scenes) -> str | None:
         except ConfigError as exc:
             opt = "--grains" if sc.name == "main" else "--resolved-grains"
             return f"[{sc.name}] {opt} {sc.grains} with the drum options: {exc}"
-        line = (f"[{sc.name}] drum {cfg.R_d * 100:.1f} cm x {cfg.drum_length * 100:.1f} cm, "
+        line = (f"[{sc.name}] drum {cfg.resolved.drum_radius * 100:.1f} cm x {cfg.drum_length * 100:.1f} cm, "
                 f"{cfg.n_small} S + {cfg.n_large} L grains, {sc.revolutions:g} rev, "
                 f"dt = t_c/{cfg.dt_fraction:g} = {cfg.dt:.3g} s")
         if any(VARIANTS[v][2] == "resolved" for v in sc.variants):

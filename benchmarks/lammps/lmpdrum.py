@@ -89,17 +89,17 @@ def render_deck(cfg, data_file: str, output: str, *, nproc: int = 1, dt: float |
                 gravity: float | None = None, limit_damping: bool = True) -> str:
     """The drum deck for ``cfg``: every @KEY@ field of in.drum.template filled.
 
-    dt (s; default cfg.dt), skin (m; default cfg.skin_m, bandsim's skin), rotation_rate (rev/s)
+    dt (s; default cfg.dt), skin (m; default cfg.resolved.skin, bandsim's skin), rotation_rate (rev/s)
     and gravity (m/s^2) default to the config's; ``output`` is the block of output/run commands.
     limit_damping (default True) clips the normal force at zero as bandsim does; False gives the
     LAMMPS default, where the dashpot may pull at the end of a contact."""
     fields = dict(
         NPROC=str(int(nproc)), DATA_FILE=str(data_file),
-        SKIN=_num(cfg.skin_m if skin is None else skin),
+        SKIN=_num(cfg.resolved.skin if skin is None else skin),
         DT=_num(cfg.dt if dt is None else dt),
         GRAVITY=_num(cfg.gravity if gravity is None else gravity),
         ROTATION_RATE=_num(cfg.rotation_rate if rotation_rate is None else rotation_rate),
-        DRUM_RADIUS=_num(cfg.R_d), DRUM_LENGTH=_num(cfg.drum_length),
+        DRUM_RADIUS=_num(cfg.resolved.drum_radius), DRUM_LENGTH=_num(cfg.drum_length),
         OUTPUT=output.rstrip("\n"), LIMIT_DAMPING="limit_damping" if limit_damping else "",
         **law_fields(cfg),
     )
@@ -174,8 +174,9 @@ def load_bed(path: Path) -> tuple[dict, dict, dict]:
 
 def box_bounds(cfg) -> list[tuple[float, float]]:
     """The LAMMPS box (m): the drum with a margin of 2 R_L on every side."""
-    m = 2.0 * cfg.R_L
-    return [(-cfg.R_d - m, cfg.R_d + m), (-cfg.R_d - m, cfg.R_d + m), (-m, cfg.drum_length + m)]
+    m = 2.0 * cfg.resolved.r_large
+    rd = cfg.resolved.drum_radius
+    return [(-rd - m, rd + m), (-rd - m, rd + m), (-m, cfg.drum_length + m)]
 
 
 def write_data(path: Path, bed: dict, cfg, title: str = "bandsim bed") -> Path:

@@ -184,9 +184,9 @@ def main(argv=None) -> int:
     workdir.mkdir(parents=True, exist_ok=True)
     report = dict(lammps=info, bandsim_version=bandsim_version, machine=platform.platform(),
                   cpus=os.cpu_count(), grains=cfg.n_small + cfg.n_large, steps=args.steps,
-                  warmup=args.warmup, drum_radius=cfg.R_d, drum_length=cfg.drum_length,
-                  collision_time=cfg.collision_time, config=cfg.resolved(), repeats=args.repeats,
-                  lammps_limit_damping=args.limit_damping, lammps_skin=cfg.skin_m, rows=[])
+                  warmup=args.warmup, drum_radius=cfg.resolved.drum_radius, drum_length=cfg.drum_length,
+                  collision_time=cfg.collision_time, config=cfg.resolved.to_dict(), repeats=args.repeats,
+                  lammps_limit_damping=args.limit_damping, lammps_skin=cfg.resolved.skin, rows=[])
 
     check_ok = True
     if not args.skip_contact_check:
@@ -201,7 +201,7 @@ def main(argv=None) -> int:
         report["contact_check"] = dict(rows=rows, passed=bool(check_ok))
 
     bed_path = workdir / "bed.npz"
-    print(f"settling {cfg.n_small + cfg.n_large} grains in a drum of {cfg.R_d * 100:.1f} cm x "
+    print(f"settling {cfg.n_small + cfg.n_large} grains in a drum of {cfg.resolved.drum_radius * 100:.1f} cm x "
           f"{cfg.drum_length * 100:.1f} cm with bandsim ...", flush=True)
     settle_threads = max(args.cores)  # the bed only needs to be settled, by all cores asked for
     settled = _child(["--_settle", "--_bed", str(bed_path), "--grains", str(args.grains),

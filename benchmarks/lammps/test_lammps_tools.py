@@ -49,7 +49,7 @@ def test_deck_is_complete_and_per_species():
     assert "hooke 240.0 0.00432" in walls[0] and "hooke 480.0 0.01728" in walls[1]
     assert all("limit_damping" in ln for ln in body if "damping velocity" in ln)
     assert "processors      1 1 2" in deck
-    assert f"cylinder z 0 0 {cfg.R_d!r} 0 {cfg.drum_length!r} side in" in deck
+    assert f"cylinder z 0 0 {cfg.resolved.drum_radius!r} 0 {cfg.drum_length!r} side in" in deck
     unclipped = lmpdrum.render_deck(cfg, "bed.data", "", limit_damping=False)
     assert "limit_damping" not in "\n".join(ln for ln in unclipped.splitlines() if not ln.startswith("#"))
 
@@ -60,7 +60,7 @@ def test_data_file_round_trip(tmp_path):
     species = np.array([0, 1] * 10)
     bed = dict(pos=rng.uniform(-0.01, 0.01, (20, 3)) + [0, 0, 0.02], vel=rng.normal(size=(20, 3)),
                omega=rng.normal(size=(20, 3)), species=species,
-               radius=np.where(species == 0, cfg.r_small, cfg.R_L))
+               radius=np.where(species == 0, cfg.r_small, cfg.resolved.r_large))
     path = lmpdrum.write_data(tmp_path / "bed.data", bed, cfg)
     lines = path.read_text().splitlines()
     assert "20 atoms" in lines and "2 atom types" in lines
@@ -114,7 +114,7 @@ def test_lammps_frame_goes_through_the_engine_recorder():
     cfg = RunConfig(drum_length=0.05, n_grains=100, revolutions=0.2, sample_every_rev=0.1)
     rng = np.random.default_rng(1)
     sp = (rng.random(100) < 0.5).astype(np.int8)
-    r = np.where(sp == 0, cfg.r_small, cfg.R_L)
+    r = np.where(sp == 0, cfg.r_small, cfg.resolved.r_large)
     pos = np.column_stack([rng.uniform(-0.03, 0.03, 100), rng.uniform(-0.03, 0.0, 100),
                            rng.uniform(r, cfg.drum_length - r)])
     rec = Recorder(cfg)

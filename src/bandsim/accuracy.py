@@ -117,7 +117,7 @@ def contact_errors(setting: Setting, paper: RunConfig | None = None) -> dict:
     for pair, mu, angle, spin in OBLIQUE:
         c = cfg.replace(mu_sw=mu, mu_lw=mu)
         r = collide(pair, speed=0.5, angle_deg=angle, spin=spin, config=c)
-        radius = cfg.r_small if pair == "SW" else cfg.R_L
+        radius = cfg.r_small if pair == "SW" else cfg.resolved.r_large
         tan_err.append(abs(r["tangential_velocity"] - r["tangential_velocity_expected"]) / 0.5)
         tan_err.append(abs(radius * (r["spin_after"] - r["spin_expected"])) / 0.5)
     return dict(setting=setting.name, dt_fraction=setting.dt_fraction,

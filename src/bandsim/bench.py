@@ -19,7 +19,7 @@ from .runner import prepare
 def drum_length_for(n_grains: int, base: RunConfig) -> float:
     """Drum length (m) whose fill_fraction share, at packing_fraction, holds n_grains."""
     probe = dataclasses.replace(base, n_grains=n_grains)  # counts only: not validated
-    return probe.bed_volume / (base.fill_fraction * math.pi * base.R_d**2)
+    return probe.bed_volume / (base.fill_fraction * math.pi * base.resolved.drum_radius**2)
 
 
 def bench_config(n_grains: int, threads: int = 1, **overrides) -> RunConfig:

@@ -41,7 +41,7 @@ def collide(pair: str = "SS", speed: float = 0.5, angle_deg: float = 0.0, spin: 
         raise ValueError("--angle and --spin apply to wall impacts (pair SW or LW)")
     table = cfg.pair_table()[pair]
     dt = cfg.dt
-    radii = {"S": cfg.r_small, "L": cfg.R_L}
+    radii = {"S": cfg.r_small, "L": cfg.resolved.r_large}
     theta = math.radians(angle_deg)
     vn, vt = speed * math.cos(theta), speed * math.sin(theta)
     ri = radii[pair[0]]

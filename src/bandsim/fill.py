@@ -105,12 +105,12 @@ def rain(cfg: RunConfig, rng: np.random.Generator, n_small: int | None = None,
     n_old = len(old_rad)
     n = n_s + n_l
     solid = n_s * cfg.grain_volume_small + n_l * cfg.grain_volume_large
-    r_region = cfg.R_d - 1e-9
+    r_region = cfg.resolved.drum_radius - 1e-9
     floor = -r_region if y_floor is None else max(-r_region, float(y_floor))
     below = segment_area(r_region, floor)
-    area = below + solid / (RAIN_SOLID_FRACTION * (cfg.drum_length - 2 * cfg.R_L))
+    area = below + solid / (RAIN_SOLID_FRACTION * (cfg.drum_length - 2 * cfg.resolved.r_large))
     y_top = segment_height(r_region, area)
-    h = 2.0 * cfg.R_L
+    h = 2.0 * cfg.resolved.r_large
     lo = np.array([-r_region, -r_region, 0.0])
     ncell = np.maximum(1, np.ceil(np.array([2 * r_region, 2 * r_region, cfg.drum_length]) / h)).astype(np.int64)
     head = np.full(int(ncell.prod()), -1, dtype=np.int64)
@@ -120,7 +120,7 @@ def rain(cfg: RunConfig, rng: np.random.Generator, n_small: int | None = None,
     # the grains already in the drum: obstacles in the cell lists, not moved
     pos[:n_old], rad[:n_old] = old_pos, old_rad
     placed = _place(old_pos, 0.0, pos, rad, 0, n_old, head, nxt, lo, h, ncell, np.inf, np.inf, True)
-    for r_new, target in ((cfg.R_L, n_old + n_l), (cfg.r_small, n_old + n)):
+    for r_new, target in ((cfg.resolved.r_large, n_old + n_l), (cfg.r_small, n_old + n)):
         tries = 0
         while placed < target:
             tries += 1
@@ -132,7 +132,7 @@ def rain(cfg: RunConfig, rng: np.random.Generator, n_small: int | None = None,
                         f"could not place {n} grains at random in the drum (placed {placed - n_old}); "
                         "lower n_grains or fill_fraction"
                     )
-                y_top = min(r_region, y_top + cfg.R_L)
+                y_top = min(r_region, y_top + cfg.resolved.r_large)
             m = 2 * (target - placed) + 64
             cands = np.column_stack([
                 rng.uniform(-r_region, r_region, m),
@@ -141,7 +141,7 @@ def rain(cfg: RunConfig, rng: np.random.Generator, n_small: int | None = None,
             ])
             placed = _place(cands, r_new, pos, rad, placed, target, head, nxt, lo, h, ncell,
                             r_region, y_top, False)
-        n_large_placed = placed - n_old if r_new == cfg.R_L else n_large_placed
+        n_large_placed = placed - n_old if r_new == cfg.resolved.r_large else n_large_placed
     species = np.where(np.arange(placed - n_old) < n_large_placed, SPECIES_LARGE, SPECIES_SMALL).astype(np.int64)
     return pos[n_old:placed], rad[n_old:placed], species
 
@@ -158,7 +158,7 @@ def pour(cfg: RunConfig, rng: np.random.Generator, make_system, progress=None):
     the settled System; its grain ids follow the order of pouring."""
     n_s, n_l = cfg.n_small, cfg.n_large
     total = n_s * cfg.grain_volume_small + n_l * cfg.grain_volume_large
-    room = cfg.drum_volume * (cfg.drum_length - 2 * cfg.R_L) / cfg.drum_length
+    room = cfg.drum_volume * (cfg.drum_length - 2 * cfg.resolved.r_large) / cfg.drum_length
     if total <= 0.9 * RAIN_SOLID_FRACTION * room:  # the one gas fits: the paper's pour
         pos, radius, species = rain(cfg, rng)
         system = make_system(pos, radius, species)
@@ -168,8 +168,9 @@ def pour(cfg: RunConfig, rng: np.random.Generator, make_system, progress=None):
     left_s, left_l = n_s, n_l
     system = None
     for stage in range(100):
-        floor = -cfg.R_d if system is None else float(np.percentile(pos[:, 1] + radius, 90))
-        free = (math.pi * cfg.R_d**2 - segment_area(cfg.R_d, floor)) * (cfg.drum_length - 2 * cfg.R_L)
+        floor = -cfg.resolved.drum_radius if system is None else float(np.percentile(pos[:, 1] + radius, 90))
+        r_d = cfg.resolved.drum_radius
+        free = (math.pi * r_d**2 - segment_area(r_d, floor)) * (cfg.drum_length - 2 * cfg.resolved.r_large)
         share = min(1.0, 0.8 * RAIN_SOLID_FRACTION * free / (left_s * cfg.grain_volume_small
                                                             + left_l * cfg.grain_volume_large))
         want_l, want_s = int(math.ceil(share * left_l)), int(math.ceil(share * left_s))

@@ -15,6 +15,7 @@ restitution coefficient independent of the species, as the paper intends.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -235,9 +236,12 @@ class RunConfig:
             try:
                 bound = min(OVERLAP_CEILING, OVERLAP_MARGIN * self.impact_overlap)
             except (ArithmeticError, ValueError, TypeError):
-                return  # parameters out of range: validate() names them
-            object.__setattr__(self, "max_overlap", bound)
-            object.__setattr__(self, "_max_overlap_derived", True)
+                bound = None  # parameters out of range: validate() names them
+            finally:
+                self.__dict__.pop("resolved", None)  # cached before the bound was known
+            if bound is not None:
+                object.__setattr__(self, "max_overlap", bound)
+                object.__setattr__(self, "_max_overlap_derived", True)
 
     @property
     def max_overlap_derived(self) -> bool:
@@ -249,6 +253,9 @@ class RunConfig:
         """Validate a mapping (e.g. parsed YAML) and build a config; raises ConfigError."""
         data = dict(data or {})
         unknown = sorted(set(data) - set(PARAMETERS), key=str)
+        for key in unknown:
+            if renamed_key_error(key):
+                raise ConfigError(renamed_key_error(key))
         if unknown:
             raise ConfigError(
                 f"unknown key {unknown[0]!r} (value {data[unknown[0]]!r}); allowed keys: "
@@ -276,26 +283,28 @@ class RunConfig:
             d["max_overlap"] = None
         return d
 
-    def resolved(self) -> dict:
-        """Every parameter with the None defaults filled in (what the run actually uses)."""
+    @functools.cached_property
+    def resolved(self) -> "ResolvedConfig":
+        """Every parameter with the None defaults filled in (what the run actually uses): the one
+        place the derived values have a name, the same name as the key (``cfg.resolved.r_large``)."""
         d = self.to_dict()
         d.update(
-            r_large=self.R_L,
-            drum_radius=self.R_d,
-            mu_sl=self.mu_small_large,
-            mu_cap_s=self.mu_cap_small,
-            mu_cap_l=self.mu_cap_large,
-            skin=self.skin_m,
-            slice_width=self.slice_width_m,
-            n_grains=self.n_small + self.n_large,
+            r_large=2.0 * self.r_small if self.r_large is None else float(self.r_large),
+            drum_radius=40.0 * self.r_small if self.drum_radius is None else float(self.drum_radius),
+            mu_sl=0.5 * (self.mu_ss + self.mu_ll) if self.mu_sl is None else float(self.mu_sl),
+            mu_cap_s=float(self.mu_sw) if self.mu_cap_s is None else float(self.mu_cap_s),
+            mu_cap_l=float(self.mu_lw) if self.mu_cap_l is None else float(self.mu_cap_l),
+            skin=0.4 * self.r_small if self.skin is None else float(self.skin),
             max_overlap=self.max_overlap,
         )
-        return d
+        d["slice_width"] = 2.0 * d["r_large"] if self.slice_width is None else float(self.slice_width)
+        radii = ResolvedConfig(**d)  # the counts need the resolved radii: n_grains is filled in last
+        return dataclasses.replace(radii, n_grains=sum(_grain_counts(self, radii)))
 
     def config_hash(self) -> str:
         """SHA-256 of every resolved parameter that changes the result's bits (the BIT_NEUTRAL keys
         left out): a checkpoint resumes only the run it came from, with any bit-neutral change."""
-        d = {k: v for k, v in self.resolved().items() if k not in BIT_NEUTRAL}
+        d = {k: v for k, v in self.resolved.to_dict().items() if k not in BIT_NEUTRAL}
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
     # ---- validation -----------------------------------------------------------------------
@@ -317,9 +326,10 @@ class RunConfig:
                 if not p.in_range(v):
                     where = f"{p.name}[{k}]" if p.kind == "floats" else p.name
                     raise ConfigError(f"{where} = {v!r} is out of range; allowed: {p.range_text()}")
-        if self.R_L <= self.r_small:
+        res = self.resolved
+        if res.r_large <= self.r_small:
             raise ConfigError(
-                f"r_large = {self.R_L!r} must be larger than r_small = {self.r_small!r} (R_L > R_S)"
+                f"r_large = {res.r_large!r} must be larger than r_small = {self.r_small!r} (R_L > R_S)"
             )
         if self.dt_fraction < MIN_DT_FRACTION:
             tc = self.collision_time
@@ -328,17 +338,17 @@ class RunConfig:
                 f"stability limit; allowed: dt_fraction >= {MIN_DT_FRACTION:g} (dt <= t_c/{MIN_DT_FRACTION:g} "
                 f"= {tc / MIN_DT_FRACTION:.3g} s; explicit integration diverges beyond dt = 2/omega0 = t_c/1.57)"
             )
-        if self.R_d < 3 * self.R_L:
+        if res.drum_radius < 3 * res.r_large:
             raise ConfigError(
-                f"drum_radius = {self.R_d!r} is too narrow for the grains; allowed: >= 3 R_L = {3 * self.R_L!r} m"
+                f"drum_radius = {res.drum_radius!r} is too narrow for the grains; allowed: >= 3 R_L = {3 * res.r_large!r} m"
             )
-        if self.drum_length < 4 * self.R_L:
+        if self.drum_length < 4 * res.r_large:
             raise ConfigError(
-                f"drum_length = {self.drum_length!r} is too short for the grains; allowed: >= 4 R_L = {4 * self.R_L!r} m"
+                f"drum_length = {self.drum_length!r} is too short for the grains; allowed: >= 4 R_L = {4 * res.r_large!r} m"
             )
-        if self.slice_width_m > self.drum_length:
+        if res.slice_width > self.drum_length:
             raise ConfigError(
-                f"slice_width = {self.slice_width_m!r} exceeds drum_length = {self.drum_length!r}; "
+                f"slice_width = {res.slice_width!r} exceeds drum_length = {self.drum_length!r}; "
                 f"allowed: 0 < slice_width <= drum_length"
             )
         for k, rev in enumerate(self.snapshot_revolutions or ()):
@@ -375,43 +385,12 @@ class RunConfig:
                 f"of the drum volume; allowed: at most 50 % (paper: 20-50 %)"
             )
 
-    # ---- resolved parameters (the None defaults filled in) -------------------------------------
-    @property
-    def R_L(self) -> float:
-        return 2.0 * self.r_small if self.r_large is None else float(self.r_large)
-
-    @property
-    def R_d(self) -> float:
-        return 40.0 * self.r_small if self.drum_radius is None else float(self.drum_radius)
-
-    @property
-    def mu_small_large(self) -> float:
-        """Small-large friction (mu_sl, default (mu_ss + mu_ll)/2)."""
-        return 0.5 * (self.mu_ss + self.mu_ll) if self.mu_sl is None else float(self.mu_sl)
-
-    @property
-    def mu_cap_small(self) -> float:
-        """Small bead - end cap friction (mu_cap_s, default mu_sw)."""
-        return float(self.mu_sw) if self.mu_cap_s is None else float(self.mu_cap_s)
-
-    @property
-    def mu_cap_large(self) -> float:
-        """Large bead - end cap friction (mu_cap_l, default mu_lw)."""
-        return float(self.mu_lw) if self.mu_cap_l is None else float(self.mu_cap_l)
-
-    @property
-    def skin_m(self) -> float:
-        return 0.4 * self.r_small if self.skin is None else float(self.skin)
-
-    @property
-    def slice_width_m(self) -> float:
-        return 2.0 * self.R_L if self.slice_width is None else float(self.slice_width)
-
     @property
     def impact_speed(self) -> float:
         """Fastest impact the drum allows (m/s): free fall across the diameter, sqrt(2 g 2 R_d),
         plus the wall speed 2 pi f R_d."""
-        return math.sqrt(4.0 * self.gravity * self.R_d) + self.omega_drum * self.R_d
+        r_d = self.resolved.drum_radius
+        return math.sqrt(4.0 * self.gravity * r_d) + self.omega_drum * r_d
 
     @property
     def impact_overlap(self) -> float:
@@ -427,7 +406,7 @@ class RunConfig:
     # ---- derived geometry and counts ---------------------------------------------------------
     @property
     def drum_volume(self) -> float:
-        return math.pi * self.R_d**2 * self.drum_length
+        return math.pi * self.resolved.drum_radius**2 * self.drum_length
 
     @property
     def grain_volume_small(self) -> float:
@@ -435,7 +414,7 @@ class RunConfig:
 
     @property
     def grain_volume_large(self) -> float:
-        return 4.0 / 3.0 * math.pi * self.R_L**3
+        return 4.0 / 3.0 * math.pi * self.resolved.r_large**3
 
     @property
     def mass_small(self) -> float:
@@ -446,14 +425,7 @@ class RunConfig:
         return self.density * self.grain_volume_large
 
     def _counts(self) -> tuple[int, int]:
-        x, vs, vl = self.small_volume_fraction, self.grain_volume_small, self.grain_volume_large
-        if self.n_grains is not None:
-            # N_S vs = x V, N_L vl = (1-x) V, N_S + N_L = N
-            ratio = (x / vs) / ((1 - x) / vl)  # N_S / N_L
-            n_large = int(round(self.n_grains / (1.0 + ratio)))
-            return self.n_grains - n_large, n_large
-        solid = self.fill_fraction * self.packing_fraction * self.drum_volume
-        return int(round(x * solid / vs)), int(round((1 - x) * solid / vl))
+        return _grain_counts(self, self.resolved)
 
     @property
     def n_small(self) -> int:
@@ -470,13 +442,13 @@ class RunConfig:
 
     def slice_edges(self) -> np.ndarray:
         """Edges of the axial slices (m): as many whole slices of about slice_width as fit in l."""
-        n = max(1, int(round(self.drum_length / self.slice_width_m)))
+        n = max(1, int(round(self.drum_length / self.resolved.slice_width)))
         return np.linspace(0.0, self.drum_length, n + 1)
 
     def cap_gap_edges(self) -> np.ndarray:
         """Edges of the surface-gap bins at an end cap (m): width R_S/4 from 0 to 2 R_L."""
         width = 0.25 * self.r_small
-        n = int(math.ceil(2.0 * self.R_L / width - 1e-9))
+        n = int(math.ceil(2.0 * self.resolved.r_large / width - 1e-9))
         return width * np.arange(n + 1)
 
     @property
@@ -497,7 +469,7 @@ class RunConfig:
     # ---- contact constants --------------------------------------------------------------
     def _pair_geometry(self) -> dict[str, tuple[float, float]]:
         """(Reff, m_eff) per pair type; a wall has infinite radius and mass."""
-        rs, rl, ms, ml = self.r_small, self.R_L, self.mass_small, self.mass_large
+        rs, rl, ms, ml = self.r_small, self.resolved.r_large, self.mass_small, self.mass_large
         return {
             "SS": (rs / 2, ms / 2),
             "SL": (rs * rl / (rs + rl), ms * ml / (ms + ml)),
@@ -508,7 +480,7 @@ class RunConfig:
 
     def _pair_min_radius(self) -> dict[str, float]:
         """The smaller radius of each pair type (the engine's overlaps are fractions of it)."""
-        rs, rl = self.r_small, self.R_L
+        rs, rl = self.r_small, self.resolved.r_large
         return {"SS": rs, "SL": rs, "LL": rl, "SW": rs, "LW": rl}
 
     def pair_stiffness(self, reff: float) -> tuple[float, float]:
@@ -517,7 +489,7 @@ class RunConfig:
 
     def pair_table(self) -> dict[str, dict[str, float]]:
         """Per pair type: Reff, m_eff, k, gamma, mu, collision time, restitution (clipped and not)."""
-        mu = {"SS": self.mu_ss, "SL": self.mu_small_large, "LL": self.mu_ll, "SW": self.mu_sw, "LW": self.mu_lw}
+        mu = {"SS": self.mu_ss, "SL": self.resolved.mu_sl, "LL": self.mu_ll, "SW": self.mu_sw, "LW": self.mu_lw}
         out = {}
         for name, (reff, meff) in self._pair_geometry().items():
             k, g = self.pair_stiffness(reff)
@@ -540,12 +512,50 @@ class RunConfig:
         wall-wall entries are 0."""
         m = np.zeros((4, 4))
         m[0, 0], m[1, 1] = self.mu_ss, self.mu_ll
-        m[0, 1] = m[1, 0] = self.mu_small_large
+        m[0, 1] = m[1, 0] = self.resolved.mu_sl
         m[0, MU_CYLINDER] = m[MU_CYLINDER, 0] = self.mu_sw
         m[1, MU_CYLINDER] = m[MU_CYLINDER, 1] = self.mu_lw
-        m[0, MU_CAPS] = m[MU_CAPS, 0] = self.mu_cap_small
-        m[1, MU_CAPS] = m[MU_CAPS, 1] = self.mu_cap_large
+        m[0, MU_CAPS] = m[MU_CAPS, 0] = self.resolved.mu_cap_s
+        m[1, MU_CAPS] = m[MU_CAPS, 1] = self.resolved.mu_cap_l
         return m
+
+
+def _grain_counts(cfg: RunConfig, res) -> tuple[int, int]:
+    """(N_S, N_L): from n_grains if given, else from the fill; ``res`` holds the resolved radii."""
+    x = cfg.small_volume_fraction
+    vs, vl = 4.0 / 3.0 * math.pi * cfg.r_small**3, 4.0 / 3.0 * math.pi * res.r_large**3
+    if cfg.n_grains is not None:
+        # N_S vs = x V, N_L vl = (1-x) V, N_S + N_L = N
+        ratio = (x / vs) / ((1 - x) / vl)  # N_S / N_L
+        n_large = int(round(cfg.n_grains / (1.0 + ratio)))
+        return cfg.n_grains - n_large, n_large
+    solid = cfg.fill_fraction * cfg.packing_fraction * math.pi * res.drum_radius**2 * cfg.drum_length
+    return int(round(x * solid / vs)), int(round((1 - x) * solid / vl))
+
+
+def _resolved_to_dict(self) -> dict:
+    return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
+
+
+# The resolved record: RunConfig's keys, each with the value the run uses (no None defaults left).
+ResolvedConfig = dataclasses.make_dataclass(
+    "ResolvedConfig", [(f.name, f.type) for f in fields(RunConfig)], frozen=True,
+    namespace={"to_dict": _resolved_to_dict,
+               "__doc__": "Every RunConfig key with the None defaults filled in (RunConfig.resolved); "
+                          "to_dict() gives plain YAML/JSON types."})
+ResolvedConfig.__module__ = __name__
+
+# Names that once stood for a parameter (attributes of RunConfig): a config file using one is
+# told the key.
+RENAMED_KEYS = {"R_L": "r_large", "R_d": "drum_radius", "skin_m": "skin", "slice_width_m": "slice_width",
+                "mu_small_large": "mu_sl", "mu_cap_small": "mu_cap_s", "mu_cap_large": "mu_cap_l"}
+
+
+def renamed_key_error(key: str) -> str | None:
+    """The message for a retired parameter name, or None when ``key`` is not one."""
+    if key not in RENAMED_KEYS:
+        return None
+    return f"key {key!r} is not a parameter; the key is {RENAMED_KEYS[key]!r} (rename it)"
 
 
 # The table, by name (RunConfig's field order), and the keys that change no result bit.

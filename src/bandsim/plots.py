@@ -607,7 +607,7 @@ def plot_descriptors(series, spectra, path, title: str | None = None, periods=(2
     period = spectra["period_rev"].to_numpy(float)
     keep = np.isfinite(period) & (period > 0)
     lo, hi = sorted(periods)
-    for row, cols, unit, scale in ((0, ["delta_seg_left", "delta_seg_right"], "1/rev", 1.0),
+    for row, cols, unit, scale in ((0, ["delta_seg_left_paper", "delta_seg_right_paper"], "1/rev", 1.0),
                                    (1, [c for c in spectra.columns if c.startswith("band")], "cm^2 rev", 1e4)):
         ax = fig.add_subplot(2, 2, 2 + 2 * row)
         for n, c in enumerate(cols):

@@ -63,7 +63,7 @@ class Recorder:
                    r_mean_s=rs, r_mean_l=rl, cap_cs=ccs, cap_cl=ccl,
                    kinetic_energy=system.kinetic_energy(),
                    radial_segregation=radial_segregation(pos, species),
-                   surface_angle=surface_angle(pos, radius, 2.0 * cfg.R_L))
+                   surface_angle=surface_angle(pos, radius, 2.0 * cfg.resolved.r_large))
         for k, v in row.items():
             self.rows[k].append(v)
         if index in self.snapshot_at:
@@ -110,6 +110,6 @@ class Recorder:
                          position=np.array(pos) if pos else np.zeros((0, len(system.radius), 3), np.float32),
                          species=system.by_id(system.species), radius=system.by_id(system.radius))
         return make_dataset(samples, 0.5 * (self.edges[1:] + self.edges[:-1]),
-                            0.5 * (self.gap_edges[1:] + self.gap_edges[:-1]), cfg.resolved(), extra_attrs,
+                            0.5 * (self.gap_edges[1:] + self.gap_edges[:-1]), cfg.resolved.to_dict(), extra_attrs,
                             snapshots=snaps, complete=complete, stop_reason=stop_reason,
                             engine_digest=engine_digest(), z_edges=self.edges)

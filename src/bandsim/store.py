@@ -70,7 +70,7 @@ def make_dataset(samples: dict, z_centres, gap_centres, resolved: dict, extra_at
     ``z_edges`` (m, len(z) + 1): the slice edges, stored as the CF bounds ``z_bounds`` of z.
     ``samples``: ``time``, ``rotation`` and every name of SAMPLED, stacked over the samples.
     ``snapshots`` (or None): ``rotation``, ``time``, ``position`` (snapshot, grain, 3) by grain id,
-    ``species`` and ``radius`` (grain). ``resolved``: RunConfig.resolved()."""
+    ``species`` and ``radius`` (grain). ``resolved``: RunConfig.resolved.to_dict()."""
     data_vars = {name: _var(name, samples[name]) for name in SAMPLED}
     coords = {
         "time": _var("time", samples["time"], COORDINATES),

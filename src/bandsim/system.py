@@ -63,7 +63,7 @@ def contact_tables(cfg: RunConfig) -> tuple[np.ndarray, np.ndarray]:
     grain pairs t = 2 s_i + s_j, the cylinder (4 + s) and the caps (6 + s), and
     grain_const[s, (1/m, 1/I, m)], from the config's pair table (k = k0 Reff/R0 lives there)."""
     table = cfg.pair_table()
-    radius = {SPECIES_SMALL: cfg.r_small, SPECIES_LARGE: cfg.R_L}
+    radius = {SPECIES_SMALL: cfg.r_small, SPECIES_LARGE: cfg.resolved.r_large}
     name = {SPECIES_SMALL: "S", SPECIES_LARGE: "L"}
     mu = cfg.mu_matrix()
     pair_const = np.zeros((8, 4))
@@ -98,10 +98,10 @@ class System:
                  gravity=None, skin=None, max_overlap=None, threads=None, vel=None, omega=None,
                  blocks=None):
         n = len(radius)
-        self.drum_radius = float(cfg.R_d if drum_radius is None else drum_radius)
+        self.drum_radius = float(cfg.resolved.drum_radius if drum_radius is None else drum_radius)
         self.drum_length = float(cfg.drum_length if drum_length is None else drum_length)
         self.gravity = tuple(float(g) for g in ((0.0, -cfg.gravity, 0.0) if gravity is None else gravity))
-        self.skin = float(cfg.skin_m if skin is None else skin)
+        self.skin = float(cfg.resolved.skin if skin is None else skin)
         self.max_overlap = float(cfg.max_overlap if max_overlap is None else max_overlap)
         self.threads = int(cfg.threads if threads is None else threads)
         self.gamma_t = float(cfg.gamma_t)
@@ -111,7 +111,7 @@ class System:
         self.caps_rotate = bool(cfg.caps_rotate)
         self.pair_const, self.grain_const = contact_tables(cfg)
         species = np.asarray(species, dtype=np.int8)
-        expected = np.where(species == SPECIES_LARGE, cfg.R_L, cfg.r_small)
+        expected = np.where(species == SPECIES_LARGE, cfg.resolved.r_large, cfg.r_small)
         if not np.allclose(radius, expected, rtol=1e-12, atol=0.0):
             raise ValueError("every grain's radius must be that of its species (r_small or R_L)")
         self.omega_drum = 0.0  # rad/s about +z

@@ -151,8 +151,7 @@ def analyze_dataset(
 
     series = delta_seg_series(ds)
     final = final_window(rotation, last_fraction)
-    keys = ["delta_seg", "delta_seg_left", "delta_seg_right", "delta_seg_left_paper", "delta_seg_right_paper",
-            "delta_seg_left_halfnorm", "delta_seg_right_halfnorm"]
+    keys = ["delta_seg", "delta_seg_left", "delta_seg_right", "delta_seg_left_paper", "delta_seg_right_paper"]
     means = series.loc[final, keys].mean()
     n_counted = int(round(float(cs[final].sum(axis=1).mean())))
     profile = cs[final].mean(axis=0)
@@ -204,8 +203,6 @@ def analyze_dataset(
         "delta_seg_right": means["delta_seg_right"],
         "delta_seg_left_paper": means["delta_seg_left_paper"],
         "delta_seg_right_paper": means["delta_seg_right_paper"],
-        "delta_seg_left_halfnorm": means["delta_seg_left_halfnorm"],
-        "delta_seg_right_halfnorm": means["delta_seg_right_halfnorm"],
         "delta_seg_mixed": delta_seg_mixed(n_counted, cs.shape[1], drum_length, z=z),
         "band_state": bands["state"],
         "n_s_bands": bands["n_s_bands"],

@@ -63,6 +63,10 @@ def range_weights(edges: np.ndarray, z_range=None) -> np.ndarray:
     return np.clip(overlap, 0.0, None) / np.diff(edges)
 
 
+# how a partial Delta_seg is normalised: by the length of its range, or by l as the paper writes it
+NORMALISATIONS = ("range", "paper")
+
+
 def delta_seg(cs, z, drum_length: float, z_range=None, normalise: str = "range"):
     """Segregation function Delta_seg (dimensionless) on the slice grid.
 
@@ -81,9 +85,9 @@ def delta_seg(cs, z, drum_length: float, z_range=None, normalise: str = "range")
         that time, but the integral is divided by the interval length (z_max - z_min) rather
         than by l (``normalise="range"``), so that a half made of pure bands covering half of
         it gives about 1 too: then Delta_seg = (Delta_left + Delta_right) / 2 exactly.
-    normalise : "range" or "drum"
+    normalise : "range" or "paper" (NORMALISATIONS)
         Divide the integral by the length of ``z_range`` ("range", the half-normalised partial
-        functions) or by the drum length l ("drum": the paper's literal "same definition",
+        functions) or by the drum length l ("paper": the paper's literal "same definition",
         keeping 1/l, so that Delta_left + Delta_right = Delta_seg).
 
     Returns
@@ -101,10 +105,9 @@ def delta_seg(cs, z, drum_length: float, z_range=None, normalise: str = "range")
     range_length = float(np.sum(weights * width))
     if range_length <= 0:
         raise ValueError(f"z_range {z_range!r} does not overlap the drum [0, {drum_length}] m")
-    if normalise == "drum":
+    _check_normalise(normalise)
+    if normalise == "paper":
         range_length = length
-    elif normalise != "range":
-        raise ValueError(f"normalise = {normalise!r}; allowed: 'range', 'drum'")
     n_small = cs.sum(axis=-1, keepdims=True)  # beads
     with np.errstate(invalid="ignore", divide="ignore"):
         cbar = n_small / length  # beads / m
@@ -114,19 +117,24 @@ def delta_seg(cs, z, drum_length: float, z_range=None, normalise: str = "range")
     return float(out) if out.ndim == 0 else out
 
 
-def delta_seg_halves(cs, z, drum_length: float, convention: str = "halfnorm"):
+def _check_normalise(normalise: str) -> None:
+    if normalise not in NORMALISATIONS:
+        raise ValueError(f"normalise = {normalise!r}; allowed: "
+                         + ", ".join(repr(n) for n in NORMALISATIONS))
+
+
+def delta_seg_halves(cs, z, drum_length: float, normalise: str = "range"):
     """Partial functions (Delta_left, Delta_right) over [0, l/2] and [l/2, l] (see delta_seg).
 
-    convention "halfnorm": divided by l/2 (mean of the two = Delta_seg); "paper": the paper's
-    literal reading, divided by l (sum of the two = Delta_seg).
+    normalise "range": divided by l/2 (mean of the two = Delta_seg; the keys delta_seg_left,
+    delta_seg_right); "paper": the paper's literal reading, divided by l (sum of the two =
+    Delta_seg; the keys delta_seg_left_paper, delta_seg_right_paper).
     """
-    if convention not in ("halfnorm", "paper"):
-        raise ValueError(f"convention = {convention!r}; allowed: 'halfnorm', 'paper'")
-    norm = "drum" if convention == "paper" else "range"
+    _check_normalise(normalise)
     half = 0.5 * float(drum_length)
     return (
-        delta_seg(cs, z, drum_length, z_range=(0.0, half), normalise=norm),
-        delta_seg(cs, z, drum_length, z_range=(half, float(drum_length)), normalise=norm),
+        delta_seg(cs, z, drum_length, z_range=(0.0, half), normalise=normalise),
+        delta_seg(cs, z, drum_length, z_range=(half, float(drum_length)), normalise=normalise),
     )
 
 
@@ -182,16 +190,15 @@ def delta_seg_mixed(n_small: int, n_slices: int, drum_length: float = 1.0, z_ran
 def delta_seg_series(ds) -> pd.DataFrame:
     """Delta_seg, Delta_left, Delta_right per sample of a run Dataset (docs/schema.md).
 
-    Returns a DataFrame with columns rotation (rev), time_s (s), delta_seg,
-    delta_seg_left_paper, delta_seg_right_paper (the paper's literal partial functions, 1/l:
-    they add up to delta_seg), delta_seg_left_halfnorm, delta_seg_right_halfnorm (divided by
-    l/2: their mean is delta_seg) and delta_seg_left, delta_seg_right (the half-normalised
-    ones under their earlier names); all dimensionless.
+    Returns a DataFrame with columns rotation (rev), time_s (s), delta_seg, delta_seg_left,
+    delta_seg_right (divided by l/2: their mean is delta_seg) and delta_seg_left_paper,
+    delta_seg_right_paper (the paper's literal partial functions, 1/l: they add up to
+    delta_seg); all dimensionless.
     """
     cs = ds["cs"].transpose("time", "z").values
     z = ds["z"].values
     length = float(ds.attrs["drum_length"])
-    left, right = delta_seg_halves(cs, z, length, "halfnorm")
+    left, right = delta_seg_halves(cs, z, length, "range")
     left_p, right_p = delta_seg_halves(cs, z, length, "paper")
     return pd.DataFrame(
         {
@@ -202,7 +209,5 @@ def delta_seg_series(ds) -> pd.DataFrame:
             "delta_seg_right": np.atleast_1d(right),
             "delta_seg_left_paper": np.atleast_1d(left_p),
             "delta_seg_right_paper": np.atleast_1d(right_p),
-            "delta_seg_left_halfnorm": np.atleast_1d(left),
-            "delta_seg_right_halfnorm": np.atleast_1d(right),
         }
     )

@@ -159,12 +159,11 @@ def halves_band_variance(ds, window=None, bands=PERIOD_BANDS) -> dict:
 
 def descriptor_series(ds, window=None, min_width: int = 2, level: float = 0.01) -> pd.DataFrame:
     """The paper's descriptors over ``window`` (rev), one row per sample: rotation (rev),
-    delta_seg_left, delta_seg_right (the paper's partial functions, dimensionless) and, for each
+    delta_seg_left_paper, delta_seg_right_paper (the paper's partial functions, dimensionless) and, for each
     band k of the window's mean profile (``band_tracks``), ``band<k>_<S|L>_centre_m`` and
     ``band<k>_<S|L>_width_m`` (m; NaN where the edge is lost)."""
     series, _, (lo, hi) = _halves(ds, window)
-    out = pd.DataFrame({"rotation": series["rotation"], "delta_seg_left": series["delta_seg_left_paper"],
-                        "delta_seg_right": series["delta_seg_right_paper"]})
+    out = series.loc[:, ["rotation", "delta_seg_left_paper", "delta_seg_right_paper"]].copy()
     tracks, _ = band_tracks(ds, (lo, hi), 0.0, min_width, level)
     for k, g in tracks.groupby("band", sort=True):
         name = f"band{int(k)}_{g['species'].iloc[0]}"
@@ -223,11 +222,11 @@ def paper_descriptors(ds, window=None, periods=(2.0, 10.0), min_width: int = 2, 
     """
     series = descriptor_series(ds, window, min_width, level)
     step = _step(series["rotation"])
-    left = detrended(series["delta_seg_left"].to_numpy(float), step)
-    right = detrended(series["delta_seg_right"].to_numpy(float), step)
+    left = detrended(series["delta_seg_left_paper"].to_numpy(float), step)
+    right = detrended(series["delta_seg_right_paper"].to_numpy(float), step)
     corr, phase, coh, period = _cross(left, right, step, periods)
-    halves = dict(variance_left=band_variance(series["delta_seg_left"].to_numpy(float), step, periods)[0],
-                  variance_right=band_variance(series["delta_seg_right"].to_numpy(float), step, periods)[0],
+    halves = dict(variance_left=band_variance(series["delta_seg_left_paper"].to_numpy(float), step, periods)[0],
+                  variance_right=band_variance(series["delta_seg_right_paper"].to_numpy(float), step, periods)[0],
                   correlation=corr, phase_deg=phase, coherence=coh, dominant_period_rev=period)
     names = sorted({c.rsplit("_", 2)[0] for c in series.columns if c.startswith("band")},
                    key=lambda n: int(n[4:].split("_")[0]))

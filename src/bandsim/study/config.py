@@ -26,7 +26,7 @@ from pathlib import Path
 
 import yaml
 
-from ..params import json_schema_properties
+from ..params import json_schema_properties, renamed_key_error
 from . import resources as _resources
 
 DEFAULT_STUDY = "config/sweep.yaml"
@@ -93,6 +93,16 @@ def _check_renamed(layer: dict, where: str) -> None:
         if old in layer:
             raise StudyError(f"invalid study config: {old}: (in {where}) is now called {new}: (the axes of a "
                              f"grid design, same content); rename the key")
+    # a retired name of a run parameter, in run:, a named run or a grid axis
+    sections = {"run": layer.get("run"), "grid": layer.get("grid")}
+    runs = layer.get("runs")
+    if isinstance(runs, dict):
+        sections.update({f"runs.{name}": run for name, run in runs.items()})
+    for section, keys in sections.items():
+        for key in keys if isinstance(keys, dict) else ():
+            if renamed_key_error(key):
+                raise StudyError(f"invalid study config: {section}.{key}: (in {where}) "
+                                 + renamed_key_error(key))
 
 
 def _design_kinds(config: dict) -> set[str]:
