@@ -5,8 +5,9 @@
 #   make test-slurm  the cluster test: starts a local one-node SLURM, runs the smoke study through it
 #   make test-slow   the slow tests
 #   make bench       the throughput table (benchmarks/throughput.py)
-#   make docs        regenerate the parameter table of docs/parameters.md from bandsim.params and the
-#                    docs' tables of measured figures from docs/data (docs/data/tables.py)
+#   make docs        regenerate the parameter table of docs/parameters.md from bandsim.params and every
+#                    docs table of measured figures from the kept files of docs/data (bandsim docs);
+#                    writes nothing under docs/data
 VENV ?= .venv
 BIN := $(VENV)/bin
 
@@ -41,4 +42,4 @@ bench: install
 docs: install
 	{ sed '/^| key |/,$$d' docs/parameters.md; $(BIN)/bandsim params --format markdown; } > docs/parameters.md.tmp
 	mv docs/parameters.md.tmp docs/parameters.md
-	$(BIN)/python docs/data/tables.py --write
+	$(BIN)/bandsim docs --write

@@ -5,6 +5,7 @@
 #   snakemake --cores 2 --configfile config/smoke.yaml     # tiny runs, a few minutes (results/smoke/)
 #   snakemake --cores 2 --configfile my.yaml               # my.yaml layered on config/sweep.yaml (results/my/)
 #   snakemake -n --configfile config/paper.yaml            # the paper's runs A, B, C, with resources
+#   snakemake --cores 2 --configfile config/reproduce.yaml # runs B and C, ending with results/reproduce/paper/
 #   snakemake --executor slurm --profile profiles/slurm    # on a SLURM cluster (set the partition)
 #   snakemake --report results/default/report.html         # HTML report with every figure and caption
 #
@@ -67,6 +68,7 @@ rule all:
     input:
         SUMMARY,
         expand(f"{R}/runs/{{run}}/{{name}}", run=RUNS, name=RUN_FILES),
+        STUDY.paper_files(),
 
 
 # The study line (name, folder, size, expected cost), in the main process only (not in each
@@ -83,3 +85,4 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/analyze.smk"
 include: "workflow/rules/summary.smk"
 include: "workflow/rules/accuracy.smk"
+include: "workflow/rules/paper.smk"

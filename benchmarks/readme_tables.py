@@ -5,7 +5,7 @@
 OUT_DIR holds peer_benchmark.json, throughput.json ({"throughput": rows, "profiles": profiles}) and,
 when the earlier engine was timed too, throughput_before.json in the same form. A folder of the
 older layout, with the earlier engine's profiles alone as profile_before_<grains>.json, gives the
-profile's "before" columns from those and no before/after table. docs/data/tables.py writes these
+profile's "before" columns from those and no before/after table. bandsim docs (make docs) writes these
 tables into docs/speed.md (``doc_tables``) from docs/data/speed/.
 """
 

@@ -15,6 +15,9 @@
 #   3 runs, 3.13e+10 particle-steps, 1.38 core-hours at 6.3e+06 particle-steps/s per thread: ~59 min on 2 cores, longest first
 base: null
 
+# after the runs: bandsim.paper.make's slice into results/<name>/paper/ (docs/reproduction.md)
+paper: slice
+
 run:
   drum_radius: 0.096
   drum_length: 0.10

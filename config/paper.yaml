@@ -15,6 +15,9 @@
 # loses at most 5 revolutions: rerun and it resumes.
 base: null
 
+# after the runs: bandsim.paper.make's claims into results/<name>/paper/ (docs/reproduction.md)
+paper: claims
+
 run:
   drum_radius: 0.096        # m: 40 R_S, the paper's drum
   fill_fraction: 0.20       # 20 % of the drum volume (A: ~52,000 grains in 160 cm; B, C: ~13,000 in 40 cm)

@@ -16,6 +16,9 @@
 # run.max_overlap (a runtime key) Snakemake resumes the run.
 base: null
 
+# after the runs: bandsim.paper.make's claims into results/<name>/paper/ (docs/reproduction.md)
+paper: claims
+
 run:
   drum_radius: 0.096
   drum_length: 0.40

@@ -12,6 +12,9 @@
 #   2 runs, 1.79e+10 particle-steps, 0.789 core-hours at 6.3e+06 particle-steps/s per thread: ~24 min on 2 cores, longest first
 base: null
 
+# after the runs: bandsim.paper.make's core into results/<name>/paper/ (docs/reproduction.md)
+paper: core
+
 run:
   drum_radius: 0.096
   drum_length: 0.40

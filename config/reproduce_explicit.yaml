@@ -15,6 +15,9 @@
 #   2 runs, 1.32e+11 particle-steps, 5.83 core-hours at 6.3e+06 particle-steps/s per thread: ~2 h 55 min on 2 cores, longest first
 base: null
 
+# after the runs: bandsim.paper.make's experiments into results/<name>/paper/ (docs/reproduction.md)
+paper: experiments
+
 run:
   drum_radius: 0.096
   drum_length: 0.40

@@ -14,6 +14,9 @@
 #   4 runs, 6.2e+10 particle-steps, 2.73 core-hours at 6.3e+06 particle-steps/s per thread: ~1 h 22 min on 2 cores, longest first
 base: null
 
+# after the runs: bandsim.paper.make's seeds into results/<name>/paper/ (docs/reproduction.md)
+paper: seeds
+
 seeds: [2, 3]
 
 run:

@@ -1,24 +1,30 @@
-"""The docs' tables of measured figures, and the values their prose quotes, are those docs/data/tables.py makes from docs/data/."""
+"""The docs' tables of measured figures, and the values their prose quotes, are those `bandsim docs`
+(bandsim.paper.docs) makes from the kept files of docs/data/; docs/ holds no code."""
 
-import importlib.util
 from pathlib import Path
 
 import pytest
+
+from bandsim.paper import docs as docs_tables
+from bandsim.paper import text
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
 def tables():
-    spec = importlib.util.spec_from_file_location("docs_tables", ROOT / "docs" / "data" / "tables.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    docs_tables.set_root(ROOT)
+    return docs_tables
+
+
+def test_docs_hold_no_code():
+    code = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "docs").rglob("*.py"))
+    assert not code, f"docs/ holds text, figures and kept data only; found {code}"
 
 
 def test_every_doc_matches_its_data(tables):
     found = tables.run(write=False)
-    assert not found, "\n".join(found) + "\nrerun: python docs/data/tables.py --write"
+    assert not found, "\n".join(found) + "\nrerun: make docs"
 
 
 def test_every_doc_with_tables_has_its_markers(tables):
@@ -62,9 +68,9 @@ def test_unknown_markers_and_missing_markers_are_reported(tables):
     assert tables.render(text, {}, {}) == text
 
 
-def test_number_formats(tables):
-    assert tables.sci(8.6e6) == "8.6 × 10⁶"
-    assert tables.sci(3.98465e-5, 3) == "3.98 × 10⁻⁵"
-    assert tables.signed(-0.015) == "−0.015"
-    assert tables.band_counts(2, 1) == "2 L + 1 S" and tables.band_counts(1, 0) == "1 L"
-    assert tables.band_counts(0, 0) == "none"
+def test_number_formats():
+    assert text.sci(8.6e6) == "8.6 × 10⁶"
+    assert text.sci(3.98465e-5, 3) == "3.98 × 10⁻⁵"
+    assert text.signed(-0.015) == "−0.015"
+    assert text.band_counts(2, 1) == "2 L + 1 S" and text.band_counts(1, 0) == "1 L"
+    assert text.band_counts(0, 0) == "none"

@@ -22,7 +22,7 @@ LEVELS = {
     "kernels": 1,
     "system": 2, "fill": 2, "observe": 2, "store": 2, "checkpoint": 2, "recorder": 2,
     "runner": 3, "record": 3, "collide": 3, "bench": 3,
-    "analysis": 4, "plots": 4, "synthetic": 4,
+    "analysis": 4, "plots": 4, "synthetic": 4, "paper": 4,
     "study": 5, "cli": 5, "command": 5, "accuracy": 5,
 }
 

@@ -1,4 +1,4 @@
-"""The ``bandsim`` command: run, record, collide, bench, params, analyze, merging, coremap.
+"""The ``bandsim`` command: run, record, collide, bench, params, analyze, merging, coremap, paper, docs, keep.
 
 Exit statuses: 0 success; 2 invalid input (a configuration or argument error, and only those);
 3 the engine stopped the simulation (NaN, grain out of the drum, overlap beyond the bound; the
@@ -11,6 +11,7 @@ error is a bug: it ends with a traceback (exit 1).
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 
@@ -201,6 +202,14 @@ def cmd_coremap(args) -> int:
     return 0
 
 
+def cmd_paper(args) -> int:
+    from .paper.make import make
+
+    record = _input_errors(lambda: make(args.kind, args.runs, args.out, args.figures, tables=not args.records_only))
+    print(f"bandsim paper {args.kind}: {len(record)} records written to {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="bandsim", description=__doc__.splitlines()[0])
     from . import __version__
@@ -288,12 +297,37 @@ def build_parser() -> argparse.ArgumentParser:
                    help="average the snapshots within this many revolutions of each (default 2.5)")
     k.add_argument("-o", "--output", required=True, help="figure to write (PNG)")
     k.set_defaults(func=cmd_coremap)
+
+    from .paper import KINDS
+
+    pp = sub.add_parser("paper", help="the paper's reproduction of one kind from its run files: records, tables "
+                        "and figures (docs/reproduction.md)")
+    pp.add_argument("kind", choices=KINDS, help="which reproduction (bandsim.paper.make)")
+    pp.add_argument("--runs", nargs="+", required=True, metavar="FOLDER",
+                    help="folders with the run files, first match wins: a study's results (runs/<id>/cs.nc) "
+                         "or kept files (<id>.nc)")
+    pp.add_argument("--out", required=True, help="folder of the records and tables")
+    pp.add_argument("--figures", help="folder of the figures (default: --out)")
+    pp.add_argument("--records-only", action="store_true",
+                    help="write the records (JSON, maps) but not the tables (<kind>.md): the kept records of docs/data")
+    pp.set_defaults(func=cmd_paper)
+
+    for name, text in PASSED_ON.items():  # their own parsers (main() passes the arguments on)
+        sub.add_parser(name, help=text, add_help=False)
     return p
+
+
+# commands whose arguments bandsim.paper.<name>.main parses
+PASSED_ON = {"docs": "check (--check) or rewrite (--write) every docs table from the kept files (make docs)",
+             "keep": "keep a study's run files without snapshots under docs/data/"}
 
 
 def main(argv=None) -> int:
     from .command import exit_status
 
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in PASSED_ON:
+        return importlib.import_module(f"bandsim.paper.{argv[0]}").main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

@@ -112,6 +112,14 @@ properties:
         enum: [paper, full]
         default: paper
 
+  paper:
+    description: >-
+      the paper's reproduction this study makes after its runs (bandsim.paper.make, docs/reproduction.md),
+      into results/<name>/paper/: claims (runs B and C against the paper's claims), experiments (the
+      oscillation experiments), seeds, slice (the friction law in a thin slice) or core (the radial
+      core's cross-section maps); runs the study lacks are read from the kept files of docs/data
+    enum: [claims, experiments, seeds, slice, core]
+
   accuracy:
     description: the settings file of the accuracy target (`snakemake accuracy`), checked only when that target runs
     type: string

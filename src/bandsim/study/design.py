@@ -302,7 +302,15 @@ class Study:
         analysis = study.get("analysis") or {}
         self.oscillation_measure = analysis.get("oscillation_measure", "strength")
         self.band_convention = analysis.get("band_convention", "paper")
+        self.paper = study.get("paper")  # the reproduction of bandsim.paper.make it ends with, or None
         self._estimates = {}
+
+    def paper_files(self) -> list[str]:
+        """The files of its reproduction (results/<name>/paper/), [] for a study without ``paper:``."""
+        names = {"claims": ["claims.json", "claims.md"], "experiments": ["experiments.json", "experiments.md"],
+                 "seeds": ["seeds.json", "seeds.md"], "slice": ["slice.json", "slice.md"],
+                 "core": ["core_map_B.nc", "core_map_C.nc"]}
+        return [f"{self.results}/paper/{n}" for n in names.get(self.paper, [])]
 
     @classmethod
     def from_config(cls, overlay: dict, root=".", schema_path=None, default_base="config/sweep.yaml",

@@ -1,7 +1,7 @@
 """Old and new calls on the same run files: an earlier analysis beside today's, and the 1 % oscillation test beside the comparative one.
 
-    python docs/data/calls_old_new.py --old-src OLD/src RUN.nc ... [--out calls.csv]
-    python docs/data/calls_old_new.py --oscillation [--data docs/data] [--docs docs/analysis.md]
+    python benchmarks/calls_old_new.py --old-src OLD/src RUN.nc ... [--out calls.csv]
+    python benchmarks/calls_old_new.py --oscillation [--data docs/data] [--docs docs/analysis.md]
 
 First form: OLD/src is the `src` folder of a checkout of an earlier analysis, for example
     git worktree add /tmp/old-analysis 927e568     (then --old-src /tmp/old-analysis/src)
@@ -272,7 +272,7 @@ def main(argv=None) -> int:
         _write_csv(cores, out / "radial_core_early.csv")
         print(calls_markdown(calls))
         if a.docs:
-            sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
+            sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
             from analysis_rates import render_docs
 
             done = render_docs(pathlib.Path(a.docs), doc_tables(out))

@@ -1,42 +1,36 @@
 """Physics or chatter (docs/reproduction.md): run C's friction in a 10 cm slice of the paper's drum
-with the explicit law at t_c/30 and t_c/100 and the implicit solve at t_c/10.
+with the explicit law at t_c/30 and t_c/100 and the implicit solve at t_c/10 (config/explicit_slice.yaml).
 
-    python docs/data/explicit_slice.py [--snapshots RESULTS] [--out docs]
-
-Reads docs/data/explicit_slice/<run>.nc (the study config/explicit_slice.yaml, kept with
-``python docs/data/keep.py explicit_slice``). ``--snapshots RESULTS``: the study's results folder
-(results/explicit_slice/) whose run files hold particle snapshots, for the cross-section maps of
-the radial core, kept in docs/data/explicit_slice/core_map_<run>.nc.
-
-Per run, the measures of docs/data/oscillation_experiments.py (``run_measures``): the window
-before the first merging, the partial Δseg halves' band-limited variance, correlation and phase,
-the radial index in the L-band slices (5-10 and 10-40 rev), the cap layers; the halves'
-correlation with an approximate standard error ((1 - r^2) / sqrt(nu), nu the Welch degrees of
-freedom of the halves' variance at periods of 2-10 rev). Between runs, the
-comparative test (``comparative_oscillation``, one run against one: its error is each estimate's
-own sampling error) of the halves' power, explicit t_c/30 and t_c/100 each against the implicit
-run, over their common window. For the radial index, the standard error of its 10-40 rev mean
-from the series' integrated autocorrelation time. An effect of the explicit law at t_c/30 (beyond two standard errors
-from the implicit run) is called numerical when less than half of it is left at t_c/100
-(``remaining`` = (x_100 - x_implicit) / (x_30 - x_implicit)). Writes
-docs/data/explicit_slice/slice.json and docs/figures/slice_*.png; ``doc_tables`` and
-``doc_values`` render docs/reproduction.md's table "slice" and its values (docs/data/tables.py).
+Per run, the measures of ``bandsim.paper.experiments.run_measures``: the window before the first
+merging, the partial Delta_seg halves' band-limited variance, correlation and phase, the radial
+index in the L-band slices (5-10 and 10-40 rev), the cap layers; the halves' correlation with an
+approximate standard error ((1 - r^2) / sqrt(nu), nu the Welch degrees of freedom of the halves'
+variance at periods of 2-10 rev). Between runs, the comparative test (``comparative_oscillation``,
+one run against one: its error is each estimate's own sampling error) of the halves' power,
+explicit t_c/30 and t_c/100 each against the implicit run, over their common window. For the
+radial index, the standard error of its 10-40 rev mean from the series' integrated
+autocorrelation time. An effect of the explicit law at t_c/30 (beyond two standard errors from
+the implicit run) is called numerical when less than half of it is left at t_c/100
+(``remaining`` = (x_100 - x_implicit) / (x_30 - x_implicit)). The cross-section maps of the radial
+core need the runs' particle snapshots; they are kept as core_map_<run>.nc. ``slice_table`` and
+``doc_values`` render docs/reproduction.md's table "slice" and its values (slice.json).
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib.util
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-ROOT = Path(__file__).resolve().parents[2]
-DATA = ROOT / "docs" / "data"
+from ..analysis import comparative_oscillation, core_map, halves_band_variance, radial_core_series
+from ..analysis.comparative import common_window
+from ..analysis.merging import has_snapshots
+from ..atomic import write_text
+from .experiments import core_map_index, find_run, finite, keep_core_map, open_run, run_measures
+from .text import signed
 
 # run id (config/explicit_slice.yaml) -> the friction law and time step
 RUNS = {"explicit_ndt30": "explicit, t_c/30", "explicit_ndt100": "explicit, t_c/100",
@@ -45,17 +39,6 @@ REFERENCE = "implicit_ndt10"
 PERIODS = ((2.0, 5.0), (2.0, 10.0))  # rev
 CORE_AT = (5.0, 20.0, 40.0)  # rev
 LATE = (10.0, 40.0)  # rev: the radial index's later window
-
-
-def _experiments():
-    spec = importlib.util.spec_from_file_location("_oscillation_experiments", DATA / "oscillation_experiments.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def _float(x):
-    return None if x is None or not math.isfinite(float(x)) else float(x)
 
 
 def integrated_time(x) -> float:
@@ -76,34 +59,27 @@ def core_late(ds, window=LATE) -> dict:
     index swings with each revolution and wanders over several: its means over each whole
     revolution are taken first, and the error of their mean is sqrt(var tau / N), tau their
     integrated autocorrelation time (in revolutions)."""
-    from bandsim.analysis import radial_core_series
-
     s = radial_core_series(ds)
     rot, core = s["rotation"].to_numpy(float), s["core_l_bands"].to_numpy(float)
     starts = np.arange(window[0], window[1] - 0.5)
     x = np.array([np.nanmean(core[(rot >= a) & (rot < a + 1.0)]) for a in starts])
     x = x[np.isfinite(x)]
     tau = integrated_time(x)
-    return dict(core_late_mean=_float(x.mean()), core_late_se=_float(x.std(ddof=1) * math.sqrt(tau / x.size)),
-                core_late_tau_rev=_float(tau), core_late_window=[float(window[0]), float(window[1])])
+    return dict(core_late_mean=finite(x.mean()), core_late_se=finite(x.std(ddof=1) * math.sqrt(tau / x.size)),
+                core_late_tau_rev=finite(tau), core_late_window=[float(window[0]), float(window[1])])
 
 
 def correlation_error(ds, measures: dict) -> dict:
     """Approximate standard error of the halves' band-limited correlation r over the run's window:
     (1 - r^2) / sqrt(nu), nu the degrees of freedom of the halves' variance at periods of 2-10 rev
     (Welch: the number of independent samples the band holds)."""
-    from bandsim.analysis import halves_band_variance
-
     nu = halves_band_variance(ds, tuple(measures["window"]), bands=((2.0, 10.0),))["delta_seg_halves_variance_dof_2_10rev"]
     r = measures["halves_correlation"]
-    return dict(halves_dof_2_10rev=float(nu), halves_correlation_se=_float((1.0 - r * r) / math.sqrt(nu)))
+    return dict(halves_dof_2_10rev=float(nu), halves_correlation_se=finite((1.0 - r * r) / math.sqrt(nu)))
 
 
 def pair(run_ds, reference_ds) -> dict:
     """Comparative test of the halves' band power of ``run_ds`` against ``reference_ds``."""
-    from bandsim.analysis import comparative_oscillation
-    from bandsim.analysis.comparative import common_window
-
     window = tuple(float(w) for w in common_window([run_ds, reference_ds]))
     out = dict(window=list(window))
     for periods in PERIODS:
@@ -122,23 +98,23 @@ def remaining(x30, x100, x_ref, se30) -> dict:
     frac = (x100 - x_ref) / effect if effect != 0 else float("nan")
     verdict = ("no effect at t_c/30 beyond 2 standard errors" if not has_effect else
                "fades: numerical" if frac < 0.5 else "persists")
-    return dict(effect=_float(effect), standard_error=_float(se30), z=_float(effect / se30), has_effect=has_effect,
-                remaining=_float(frac), verdict=verdict)
+    return dict(effect=finite(effect), standard_error=finite(se30), z=finite(effect / se30), has_effect=has_effect,
+                remaining=finite(frac), verdict=verdict)
 
 
-def core_maps(results: Path, folder: Path, figures: Path) -> None:
-    from bandsim.analysis import core_map
-
-    experiments = _experiments()
+def core_maps(folders, out: Path, figures: Path | None) -> None:
+    """The cross-section maps of the runs whose files in ``folders`` hold snapshots, kept in ``out``."""
     for run, law in RUNS.items():
-        path = results / "runs" / run / "cs.nc"
-        if not path.exists():
+        path = find_run(run, folders)
+        if path is None:
             continue
         with xr.open_dataset(path) as ds:
+            if not has_snapshots(ds):
+                continue
             ds = ds.load()
-        experiments.keep_core_map(core_map(ds, at=CORE_AT), folder / f"core_map_{run}.nc",
-                                  figures / f"slice_core_map_{run}.png",
-                                  f"10 cm slice, C's friction, {law}: S volume share over the cross-section")
+        keep_core_map(core_map(ds, at=CORE_AT), Path(out) / f"core_map_{run}.nc",
+                      None if figures is None else figures / f"slice_core_map_{run}.png",
+                      f"10 cm slice, C's friction, {law}: S volume share over the cross-section")
 
 
 def figures_of(ds: dict, figures: Path) -> None:
@@ -146,8 +122,7 @@ def figures_of(ds: dict, figures: Path) -> None:
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    from bandsim.analysis import radial_core_series
-    from bandsim.plots import plot_spacetime_panels
+    from ..plots import plot_spacetime_panels
 
     plot_spacetime_panels([(f"{r}: {law}", ds[r]) for r, law in RUNS.items()], figures / "slice_spacetime.png",
                           title="c_s(z, t), C's friction in a 10 cm slice of the paper's drum (3,263 grains)")
@@ -166,12 +141,11 @@ def figures_of(ds: dict, figures: Path) -> None:
     fig.savefig(figures / "slice_core_index.png", bbox_inches="tight")
 
 
-def compute(out: Path, snapshots: Path | None) -> dict:
-    folder, figures = out / "data" / "explicit_slice", out / "figures"
-    experiments = _experiments()
-    ds = {r: xr.open_dataset(DATA / "explicit_slice" / f"{r}.nc").load() for r in RUNS}
-    runs = {r: dict(experiments.run_measures(d), **core_late(d), solver=law) for (r, d), law in
-            zip(ds.items(), RUNS.values())}
+def compute(folders, out: Path, figures: Path | None = None) -> dict:
+    """The slice's measures, pairs and verdicts from the run files in ``folders`` (module
+    docstring); writes ``out``/slice.json (and the figures, unless None)."""
+    ds = {r: open_run(r, folders) for r in RUNS}
+    runs = {r: dict(run_measures(d), **core_late(d), solver=law) for (r, d), law in zip(ds.items(), RUNS.values())}
     for r, m in runs.items():
         m.update(correlation_error(ds[r], m))
     pairs = {r: pair(ds[r], ds[REFERENCE]) for r in RUNS if r != REFERENCE}
@@ -187,22 +161,21 @@ def compute(out: Path, snapshots: Path | None) -> dict:
         p30, p100 = pairs["explicit_ndt30"][band], pairs["explicit_ndt100"][band]
         verdicts[f"power_{band}"] = remaining(p30["log_ratio"], p100["log_ratio"], 0.0, p30["standard_error"])
     measures = dict(runs=runs, pairs=pairs, verdicts=verdicts)
-    if snapshots is not None:
-        core_maps(snapshots, folder, figures)
+    folders = [Path(out), *map(Path, folders)]
+    core_maps(folders[1:], out, figures)
     for run in RUNS:
-        path = folder / f"core_map_{run}.nc"
-        if path.exists():
-            runs[run]["core_map_index"] = experiments.core_map_index(path)
-    figures_of(ds, figures)
-    tmp = folder / ".slice.json.tmp"
-    tmp.write_text(json.dumps(measures, indent=1) + "\n")
-    os.replace(tmp, folder / "slice.json")
+        path = next((d / f"core_map_{run}.nc" for d in folders if (d / f"core_map_{run}.nc").exists()), None)
+        if path is not None:
+            runs[run]["core_map_index"] = core_map_index(path)
+    if figures is not None:
+        figures_of(ds, figures)
+    write_text(Path(out) / "slice.json", json.dumps(measures, indent=1) + "\n")
     return measures
 
 
 # ---- the table ----------------------------------------------------------------------------------
 def _s(x, fmt="+.3f") -> str:
-    return "-" if x is None else format(x, fmt).replace("-", "−")
+    return "-" if x is None else signed(x, fmt)
 
 
 def _cell_verdict(v: dict, fmt: str = "+.3f") -> str:
@@ -253,16 +226,8 @@ def slice_table(m: dict) -> str:
     return "\n".join(lines)
 
 
-def doc_tables(folder: Path) -> dict:
-    path = folder / "slice.json"
-    return {"slice": slice_table(json.loads(path.read_text()))} if path.exists() else {}
-
-
-def doc_values(folder: Path) -> dict:
-    path = folder / "slice.json"
-    if not path.exists():
-        return {}
-    m = json.loads(path.read_text())
+def doc_values(m: dict) -> dict:
+    """The values the docs quote, from the record."""
     out = {}
     for run, r in m["runs"].items():
         out[f"slice.{run}.core_10_40rev"] = _s(r["core_late_mean"], "+.3f")
@@ -274,16 +239,3 @@ def doc_values(folder: Path) -> dict:
         out[f"slice.verdict.{key}"] = v["verdict"]
         out[f"slice.remaining.{key}"] = "-" if v["remaining"] is None else f"{100 * v['remaining']:.0f} %"
     return out
-
-
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--snapshots", type=Path, help="the study's results folder (runs/<run>/cs.nc with snapshots)")
-    p.add_argument("--out", type=Path, default=ROOT / "docs", help="docs folder (data/ and figures/ below it)")
-    args = p.parse_args(argv)
-    print(slice_table(compute(args.out, args.snapshots)))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,8 +1,9 @@
-"""Every table of measured figures in the docs, and every headline value their prose quotes, made from the files under docs/data/ (and the pair table from bandsim.params).
+"""Every table of measured figures in the docs, and every headline value their prose quotes, made from
+the kept files under docs/data/ (and the pair table from bandsim.params): ``bandsim docs``.
 
-    python docs/data/tables.py --check    # exit 1, listing each table or value that differs from its data
-    python docs/data/tables.py --write    # rewrite them in place from the data
-    python docs/data/tables.py --list     # the marker names, by doc
+    bandsim docs --check    # exit 1, listing each table or value that differs from its data
+    bandsim docs --write    # rewrite them in place from the data (``make docs``)
+    bandsim docs --list     # the marker names, by doc
 
 Two markers, in README.md and docs/*.md:
 
@@ -13,12 +14,11 @@ Two markers, in README.md and docs/*.md:
   (dotted: ``speed.bandsim_tc30_1core``). A value may be quoted in any doc, the README included. It
   must not open a line: markdown takes a line that opens with an HTML comment for raw HTML.
 
-Nothing here simulates: each table is rendered from the CSV and JSON files that the scripts named
-in its doc wrote (benchmarks/readme_figures.sh for speed, the accuracy and end-cap studies'
-summaries, docs/data/reproduction.py, docs/data/oscillation_experiments.py, docs/data/explicit_slice.py,
-docs/data/reproduce_seeds.py, benchmarks/analysis_rates.py,
-docs/data/calls_old_new.py).
-tests/test_docs_tables.py runs the check. Files are rewritten through a temporary name.
+Nothing here simulates or writes under docs/data: each table is rendered from the CSV and JSON
+files kept there (the reproduction's by ``bandsim paper``, the speed tables' by
+benchmarks/readme_figures.sh, the accuracy and end-cap studies' summaries, benchmarks/analysis_rates.py
+and benchmarks/calls_old_new.py, whose table functions are read from benchmarks/). Only the
+marked docs are rewritten, each through a temporary name. tests/test_docs_tables.py runs the check.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ import difflib
 import importlib.util
 import json
 import math
-import os
 import re
 import sys
 from pathlib import Path
@@ -36,15 +35,26 @@ from typing import Callable
 
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[2]
+from ..atomic import write_text
+from . import experiments, explicit_slice, reproduction, seeds
+from .text import band_counts, pct, sci, signed, span
+
+ROOT = Path.cwd()  # the repository (``bandsim docs --root``)
 DATA = ROOT / "docs" / "data"
 
 TABLE = re.compile(r"<!-- table: ([\w.-]+) -->\n(.*?)\n?<!-- /table -->", re.S)
 VALUE = re.compile(r"<!-- value: ([\w.-]+) -->(.*?)<!-- /value -->")
 
 
+def set_root(root) -> None:
+    """Render the docs of the repository at ``root``."""
+    global ROOT, DATA
+    ROOT = Path(root).resolve()
+    DATA = ROOT / "docs" / "data"
+
+
 def _module(path: Path):
-    """A script of the repository as a module (benchmarks/ first on the path, as the scripts expect)."""
+    """A script of benchmarks/ as a module (benchmarks/ first on the path, as the scripts expect)."""
     if str(ROOT / "benchmarks") not in sys.path:
         sys.path.insert(0, str(ROOT / "benchmarks"))
     spec = importlib.util.spec_from_file_location(f"_docs_{path.stem}", path)
@@ -53,43 +63,12 @@ def _module(path: Path):
     return module
 
 
-# ---- number formats -----------------------------------------------------------------------------
-
-_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
-
-
-def sci(x: float, digits: int = 2) -> str:
-    """x in the prose's notation: 8.6 × 10⁶ (two significant digits by default)."""
-    mantissa, exponent = f"{x:.{digits - 1}e}".split("e")
-    return f"{mantissa} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}"
-
-
-def signed(x: float, fmt: str = ".2g") -> str:
-    """+0.01, −0.015: a sign always, a true minus."""
-    return format(x, "+" + fmt).replace("-", "−")
-
-
-def pct(x: float, fmt: str = ".2g") -> str:
-    return f"{format(100 * x, fmt)} %"
-
-
-def span(values, fmt: str = ".3g", sep: str = "–") -> str:
-    lo, hi = format(min(values), fmt), format(max(values), fmt)
-    return lo if lo == hi else f"{lo}{sep}{hi}"
-
-
-def band_counts(n_l: int, n_s: int) -> str:
-    """The paper's way of writing a band count: 2 L + 1 S, 1 L, none."""
-    parts = [f"{n} {kind}" for n, kind in ((n_l, "L"), (n_s, "S")) if n]
-    return " + ".join(parts) or "none"
-
-
 # ---- the tables, by doc -------------------------------------------------------------------------
 
 
 def analysis_tables() -> dict:
     rates = _module(ROOT / "benchmarks" / "analysis_rates.py")
-    calls = _module(DATA / "calls_old_new.py")
+    calls = _module(ROOT / "benchmarks" / "calls_old_new.py")
     folder = DATA / "analysis"
     return {**rates.oscillation_tables(folder), **rates.band_tables(folder), **calls.doc_tables(folder)}
 
@@ -98,11 +77,19 @@ def speed_tables() -> dict:
     return _module(ROOT / "benchmarks" / "readme_tables.py").doc_tables(DATA / "speed")
 
 
+def _json(path: Path):
+    return json.loads(path.read_text())
+
+
 def reproduction_tables() -> dict:
-    return {**_module(DATA / "reproduction.py").doc_tables(DATA / "reproduce"),
-            **_module(DATA / "oscillation_experiments.py").doc_tables(DATA / "reproduce_explicit"),
-            **_module(DATA / "explicit_slice.py").doc_tables(DATA / "explicit_slice"),
-            **_module(DATA / "reproduce_seeds.py").doc_tables(DATA / "reproduce_seeds")}
+    folder = DATA / "reproduce"
+    merging = {r: _json(folder / f"merging_{r}.json") for r in reproduction.RUNS}
+    result = _json(DATA / "reproduce_seeds" / "seeds.json")
+    return {"claims": reproduction.claims_table(_json(folder / "claims.json"), merging),
+            "runs": reproduction.runs_table(pd.read_csv(folder / "runs.csv")),
+            "experiments": experiments.experiments_table(_json(DATA / "reproduce_explicit" / "experiments.json")),
+            "slice": explicit_slice.slice_table(_json(DATA / "explicit_slice" / "slice.json")),
+            "seeds": seeds.seeds_table(result), "seeds_comparative": seeds.comparative_table(result)}
 
 
 def _accuracy_table(df: pd.DataFrame) -> str:
@@ -113,7 +100,7 @@ def _accuracy_table(df: pd.DataFrame) -> str:
         tc = pct(r.contact_time_rel_error)
         if r.stiffness_scale != 1:  # a softer or stiffer spring changes t_c on purpose
             tc += f" (t_c × {1 / math.sqrt(r.stiffness_scale):g}, by design)"
-        diffs = [f"{format(d, '+.2g')} ± {c:.2g}" for d, c in (
+        diffs = [f"{signed(d, '+.2g')} ± {c:.2g}" for d, c in (
             (r.surface_angle_deg_diff, r.surface_angle_deg_diff_ci95),
             (r.radial_segregation_diff, r.radial_segregation_diff_ci95),
             (r.delta_seg_mean_diff, r.delta_seg_mean_diff_ci95))]
@@ -170,10 +157,10 @@ def model_tables() -> dict:
 
 def study_tables() -> dict:
     """docs/study.md's table of the default study: its summary.md as the study wrote it
-    (docs/data/study/summary.md, kept by docs/data/keep.py), below its title."""
+    (docs/data/study/summary.md, kept by bandsim keep), below its title."""
     path = DATA / "study" / "summary.md"
     if not path.exists():
-        return {"default_summary": "*(not kept yet: run `make study`, then `python docs/data/keep.py study "
+        return {"default_summary": "*(not kept yet: run `make study`, then `bandsim keep study "
                                    "--study default`)*"}
     lines = path.read_text().strip().splitlines()
     return {"default_summary": "\n".join(lines[1:]).strip()}
@@ -254,7 +241,7 @@ def _accuracy_values() -> dict:
             out[f"{key}.oblique_error"] = pct(r.tangential_error, ".1g")
             out[f"{key}.angle_diff"] = f"{signed(r.surface_angle_deg_diff)} ± {r.surface_angle_deg_diff_ci95:.2g}°"
             out[f"{key}.radial_diff"] = f"{signed(r.radial_segregation_diff)} ± {r.radial_segregation_diff_ci95:.2g}"
-            out[f"{key}.delta_seg_diff"] = f"{signed(r.delta_seg_mean_diff, '.1g')} ± {r.delta_seg_mean_diff_ci95:.2g}"
+            out[f"{key}.delta_seg_diff"] = f"{signed(r.delta_seg_mean_diff, '+.1g')} ± {r.delta_seg_mean_diff_ci95:.2g}"
         out[f"accuracy.{size}.angle_mean"] = f"{df.loc['ndt60'].surface_angle_deg:.1f}°"
         out[f"accuracy.{size}.ci_angle"] = span(df.surface_angle_deg_diff_ci95, ".2g")
     return out
@@ -317,7 +304,7 @@ def _study_values() -> dict:
         estimate = "about 1 h 28 min by the study file's estimate (the measured time is kept with its run files)"
         return {"study.wall_time": estimate,
                 "study.measured": "The measured wall time is written here when the study's run files are kept "
-                                  "in `docs/data/study/` (`python docs/data/keep.py study --study default`)."}
+                                  "in `docs/data/study/` (`bandsim keep study --study default`)."}
     df = pd.read_csv(runs)
     t = json.loads(timing.read_text())
     minutes = t["wall_time_s"] / 60
@@ -334,9 +321,9 @@ def _study_values() -> dict:
 def values() -> dict:
     return {**_speed_values(), **_accuracy_values(), **_reproduction_values(), **_endwalls_values(),
             **_model_values(), **_study_values(),
-            **_module(DATA / "oscillation_experiments.py").doc_values(DATA / "reproduce_explicit"),
-            **_module(DATA / "explicit_slice.py").doc_values(DATA / "explicit_slice"),
-            **_module(DATA / "reproduce_seeds.py").doc_values(DATA / "reproduce_seeds")}
+            **experiments.doc_values(_json(DATA / "reproduce_explicit" / "experiments.json")),
+            **explicit_slice.doc_values(_json(DATA / "explicit_slice" / "slice.json")),
+            **seeds.doc_values(_json(DATA / "reproduce_seeds" / "seeds.json"))}
 
 
 # ---- check and write ----------------------------------------------------------------------------
@@ -390,9 +377,7 @@ def run(write: bool = False, diff: bool = False) -> list[str]:
         if write:
             new = render(text, tables, vals)
             if new != text:
-                tmp = path.with_name(f".{path.name}.tmp")
-                tmp.write_text(new)
-                os.replace(tmp, path)
+                write_text(path, new)
                 print(f"{rel}: rewritten", file=sys.stderr)
             text = new
         out += problems(rel, text, tables, vals, diff)
@@ -401,13 +386,15 @@ def run(write: bool = False, diff: bool = False) -> list[str]:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="bandsim docs", description=__doc__.splitlines()[0])
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--check", action="store_true", help="exit 1 if a table or value differs from its data")
     what.add_argument("--write", action="store_true", help="rewrite every marked table and value from the data")
     what.add_argument("--list", action="store_true", help="print the marker names by doc")
     p.add_argument("--diff", action="store_true", help="with --check: show how each stale table differs")
+    p.add_argument("--root", default=".", help="the repository (default: the current folder)")
     a = p.parse_args(argv)
+    set_root(a.root)
     if a.list:
         for doc, make in TABLES.items():
             print(f"{doc}: tables {', '.join(make())}")
@@ -417,9 +404,5 @@ def main(argv=None) -> int:
     for line in found:
         print(line)
     if found and a.check:
-        print("run: python docs/data/tables.py --write", file=sys.stderr)
+        print("run: make docs (bandsim docs --write)", file=sys.stderr)
     return 1 if found else 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,80 +1,54 @@
 """Runs B and C with three seeds (docs/reproduction.md, "Three seeds"): the record's length, and the
 paper's comparison of C with B with its error from the seeds.
 
-    python docs/data/oscillation_experiments.py --snapshots ...   # first: every run's measures
-    python docs/data/reproduce_seeds.py [--out docs]
-
-Seed 1 is the records docs/data/reproduce/{B,C}.nc (150 rev); seeds 2 and 3 are
-docs/data/reproduce_seeds/{B,C}_s{2,3}.nc (config/reproduce_seeds.yaml: C to 80 rev, B to 60), all
-with the implicit friction solve at t_c/10. Each run's measures (its own window before its first
-merging, the 1 % test, the halves, the radial index and its cross-section maps, the caps) are
-docs/data/oscillation_experiments.py's, read from docs/data/reproduce_explicit/experiments.json.
+Seed 1 is the records B and C (config/reproduce.yaml, 150 rev); seeds 2 and 3 are B_s2, B_s3,
+C_s2, C_s3 (config/reproduce_seeds.yaml: C to 80 rev, B to 60), all with the implicit friction
+solve at t_c/10. Each run's measures (its own window before its first merging, the 1 % test, the
+halves, the radial index and its cross-section maps, the caps) are ``bandsim.paper.experiments``'s.
 Here: the comparative test of C against B (``bandsim.analysis.comparative_oscillation``, periods
 2-5 and 2-10 rev)
-* seed for seed, one run against one (its error from each estimate's sampling);
+* seed for seed, one run against one (its error from each estimate's sampling: the experiments' pairs);
 * over the three seeds, its error from their spread (Student, 4 degrees of freedom), once over
   the window common to all six runs and once with each run over its own window.
-Writes docs/data/reproduce_seeds/seeds.json and docs/figures/seeds_{spacetime,band_power}.png;
-``doc_tables`` renders docs/reproduction.md's tables "seeds" and "seeds_comparative"
-(docs/data/tables.py).
+``seeds_table``, ``comparative_table`` and ``doc_values`` render docs/reproduction.md's tables
+"seeds" and "seeds_comparative" and their values from the result (seeds.json).
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib.util
 import json
-import os
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
-ROOT = Path(__file__).resolve().parents[2]
-DATA = ROOT / "docs" / "data"
-FOLDER = "reproduce_seeds"
+from ..analysis import comparative_oscillation, halves_band_variance
+from ..analysis.comparative import common_window
+from ..atomic import write_text
+from .experiments import PERIODS, finite, open_run
+from .text import signed
 
-# run -> (file under docs/data, seed); C's control is B of the same seed
-RUNS = {
-    "B": ("reproduce/B.nc", 1), "B_s2": (f"{FOLDER}/B_s2.nc", 2), "B_s3": (f"{FOLDER}/B_s3.nc", 3),
-    "C": ("reproduce/C.nc", 1), "C_s2": (f"{FOLDER}/C_s2.nc", 2), "C_s3": (f"{FOLDER}/C_s3.nc", 3),
-}
+SEEDS = {"B": 1, "B_s2": 2, "B_s3": 3, "C": 1, "C_s2": 2, "C_s3": 3}  # run -> seed; C's control is B of its seed
+
 CONTRAST, CONTROL = ("C", "C_s2", "C_s3"), ("B", "B_s2", "B_s3")
-PERIODS = ((2.0, 5.0), (2.0, 10.0))  # rev, as oscillation_experiments.PERIODS
-
-
-def _module(name: str):
-    spec = importlib.util.spec_from_file_location(f"_seeds_{name}", DATA / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-EXPERIMENTS = _module("oscillation_experiments")
-_float, _s = EXPERIMENTS._float, EXPERIMENTS._s
 
 
 def _test(res: dict) -> dict:
     keys = ("ratio", "ci_low", "ci_high", "p_value", "threshold", "significant", "method", "df", "window_rev",
             "contrast_powers", "control_powers")
     return {k: (bool(res[k]) if k == "significant" else res[k] if isinstance(res[k], (str, int, list))
-                or res[k] is None else _float(res[k])) for k in keys}
+                or res[k] is None else finite(res[k])) for k in keys}
 
 
 def own_window_powers(ds, window) -> dict:
     """The halves' band powers of one run over its own window, in the metrics-dict form that
     ``comparative_oscillation`` takes (so that each run of a group keeps its own window)."""
-    from bandsim.analysis import halves_band_variance
-
     return halves_band_variance(ds, tuple(window), bands=PERIODS)
 
 
 def comparisons(ds: dict, measures: dict, pairs: dict) -> dict:
-    from bandsim.analysis import comparative_oscillation
-    from bandsim.analysis.comparative import common_window
-
-    # seed for seed: oscillation_experiments.py's pairs (C against B of its seed, their common window)
-    out = {f"seed {RUNS[c][1]}": {band: dict(pairs[c][band], window_rev=pairs[c]["window"]) for band in ("2-5", "2-10")}
+    """The comparative test of C against B: seed for seed (``pairs``: the experiments' pairs, C
+    against B of its seed over their common window) and over the three seeds (module docstring)."""
+    out = {f"seed {SEEDS[c]}": {band: dict(pairs[c][band], window_rev=pairs[c]["window"]) for band in ("2-5", "2-10")}
            for c in CONTRAST}
     window = common_window([ds[r] for r in CONTRAST + CONTROL])
     out["three seeds, common window"] = {
@@ -92,10 +66,10 @@ def figures_of(ds: dict, result: dict, figures: Path) -> None:
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    from bandsim.plots import plot_spacetime_panels
+    from ..plots import plot_spacetime_panels
 
-    new = [r for r in RUNS if RUNS[r][1] > 1]
-    plot_spacetime_panels([(f"{r} (seed {RUNS[r][1]})", ds[r]) for r in new], figures / "seeds_spacetime.png",
+    new = [r for r in SEEDS if SEEDS[r] > 1]
+    plot_spacetime_panels([(f"{r} (seed {SEEDS[r]})", ds[r]) for r in new], figures / "seeds_spacetime.png",
                           title="c_s(z, t) of B and C with seeds 2 and 3 (implicit, t_c/10; 40 cm drum, 13,050 grains)")
     fig = Figure(figsize=(8.5, 4.6), dpi=120)
     axes = fig.subplots(1, 2, sharey=True)
@@ -120,23 +94,21 @@ def figures_of(ds: dict, result: dict, figures: Path) -> None:
     fig.savefig(figures / "seeds_band_power.png", bbox_inches="tight")
 
 
-def compute(out: Path) -> dict:
-    folder, figures = out / "data" / FOLDER, out / "figures"
-    saved = json.loads((out / "data" / "reproduce_explicit" / "experiments.json").read_text())
-    experiments = saved["runs"]
-    missing = [r for r in RUNS if r not in experiments] + [c for c in CONTRAST if c not in saved["pairs"]]
+def compute(experiments: dict, folders, out: Path, figures: Path | None = None) -> dict:
+    """The seeds' record from the experiments' measures (``bandsim.paper.experiments.compute``) and
+    the run files in ``folders``; writes ``out``/seeds.json (and the figures, unless None)."""
+    missing = [r for r in SEEDS if r not in experiments["runs"]] + [c for c in CONTRAST if c not in experiments["pairs"]]
     if missing:
-        raise ValueError(f"experiments.json lacks {missing}: run docs/data/oscillation_experiments.py first")
-    ds = {r: xr.open_dataset(DATA / f).load() for r, (f, _) in RUNS.items()}
+        raise ValueError(f"the experiments' measures lack {missing}")
+    ds = {r: open_run(r, folders) for r in SEEDS}
     for r, d in ds.items():
-        if int(d.attrs.get("seed", -1)) != RUNS[r][1]:
-            raise ValueError(f"{RUNS[r][0]}: seed {d.attrs.get('seed')}, expected {RUNS[r][1]}")
-    measures = {r: dict(experiments[r], seed=RUNS[r][1]) for r in RUNS}
-    result = {"runs": measures, "comparative": comparisons(ds, measures, saved["pairs"])}
-    figures_of(ds, result, figures)
-    tmp = folder / ".seeds.json.tmp"
-    tmp.write_text(json.dumps(result, indent=1) + "\n")
-    os.replace(tmp, folder / "seeds.json")
+        if int(d.attrs.get("seed", -1)) != SEEDS[r]:
+            raise ValueError(f"run {r}: seed {d.attrs.get('seed')}, expected {SEEDS[r]}")
+    measures = {r: dict(experiments["runs"][r], seed=SEEDS[r]) for r in SEEDS}
+    result = {"runs": measures, "comparative": comparisons(ds, measures, experiments["pairs"])}
+    if figures is not None:
+        figures_of(ds, result, figures)
+    write_text(Path(out) / "seeds.json", json.dumps(result, indent=1) + "\n")
     return result
 
 
@@ -145,7 +117,7 @@ def _maps(m) -> str:
     maps = m.get("core_map_index")
     if not maps:
         return "-"
-    return ", ".join(f"{_s(v['L'], '+.2f')} ({t})" for t, v in maps.items() if v.get("L") is not None)
+    return ", ".join(f"{signed(v['L'], '+.2f')} ({t})" for t, v in maps.items() if v.get("L") is not None)
 
 
 def seeds_table(result: dict) -> str:
@@ -165,8 +137,8 @@ def seeds_table(result: dict) -> str:
             f"{m['oscillation_strength']:.1f} / {m['oscillation_threshold']:.1f}"
             f"{' (oscillating)' if m['oscillating'] else ''}",
             f"{1e4 * m['halves_variance_2_5rev']:.2f}, {1e4 * m['halves_variance_2_10rev']:.2f}",
-            f"{_s(m['halves_correlation'], '+.2f')} ({_s(m['halves_phase_deg'], '.0f')}°)",
-            _s(m["core_l_bands_10_40rev"]), _maps(m), caps]) + " |")
+            f"{signed(m['halves_correlation'], '+.2f')} ({signed(m['halves_phase_deg'], '.0f')}°)",
+            signed(m["core_l_bands_10_40rev"], "+.3f"), _maps(m), caps]) + " |")
     return "\n".join(lines)
 
 
@@ -185,18 +157,14 @@ def comparative_table(result: dict) -> str:
     return "\n".join(lines)
 
 
-def doc_values(folder: Path) -> dict:
+def doc_values(result: dict) -> dict:
     """The values docs/reproduction.md and the README quote (``seeds.*``)."""
-    path = folder / "seeds.json"
-    if not path.exists():
-        return {}
-    result = json.loads(path.read_text())
     out = {}
     for run, m in result["runs"].items():
         merged = m["first_2L1S_after_rev"]
         out[f"seeds.{run}.merging"] = f"{merged:g}" if merged is not None else f"not by {m['revolutions']:.0f}"
-        out[f"seeds.{run}.core_10_40rev"] = _s(m["core_l_bands_10_40rev"], "+.2f")
-        out[f"seeds.{run}.halves_correlation"] = _s(m["halves_correlation"], "+.2f")
+        out[f"seeds.{run}.core_10_40rev"] = signed(m["core_l_bands_10_40rev"], "+.2f")
+        out[f"seeds.{run}.halves_correlation"] = signed(m["halves_correlation"], "+.2f")
     for name, key in (("three seeds, own windows", "own"), ("three seeds, common window", "common")):
         for band, t in result["comparative"][name].items():
             out[f"seeds.{key}.ratio_{band}"] = f"{t['ratio']:.1f}"
@@ -211,27 +179,3 @@ def doc_values(folder: Path) -> dict:
     w = result["comparative"]["three seeds, common window"]["2-5"]["window_rev"]
     out["seeds.common.window"] = f"{w[0]:.3g}–{w[1]:.3g}"
     return out
-
-
-def doc_tables(folder: Path) -> dict:
-    """docs/reproduction.md's tables of the seeds, from ``folder``/seeds.json."""
-    path = folder / "seeds.json"
-    if not path.exists():
-        return {}
-    result = json.loads(path.read_text())
-    return {"seeds": seeds_table(result), "seeds_comparative": comparative_table(result)}
-
-
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", type=Path, default=ROOT / "docs", help="docs folder (data/ and figures/ below it)")
-    args = p.parse_args(argv)
-    result = compute(args.out)
-    print(seeds_table(result))
-    print()
-    print(comparative_table(result))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,6 +1,6 @@
 """Keep a study's small run files under docs/data/ (the data behind the docs' figures and tables).
 
-    python docs/data/keep.py NAME [--study STUDY | --results FOLDER] [--runs RUN ...] [--no-summary]
+    bandsim keep NAME [--study STUDY | --results FOLDER] [--runs RUN ...] [--no-summary]
 
 Copies the study results/STUDY/ (default: results/NAME/) into docs/data/NAME/: its summary
 (summary/*.csv, summary.md and the phase diagrams, summary/*.png), and for each run its
@@ -9,19 +9,16 @@ rest compressed (zlib): c_s and c_l counts, the per-slice radial means, the cap 
 time series. Every figure and table of the study can be redrawn from these with bandsim.analysis and
 bandsim.plots. Files are written to a temporary name and renamed. E.g. the default study:
 
-    python docs/data/keep.py study --study default
+    bandsim keep study --study default
 """
 
 from __future__ import annotations
 
 import argparse
 import shutil
-import sys
 from pathlib import Path
 
 import xarray as xr
-
-HERE = Path(__file__).resolve().parent
 
 
 def strip_snapshots(src: Path, dst: Path) -> int:
@@ -32,23 +29,24 @@ def strip_snapshots(src: Path, dst: Path) -> int:
     ds = ds.drop_vars(drop)
     ds.attrs["kept_without"] = ", ".join(sorted(drop)) or "nothing"
     encoding = {v: {"zlib": True, "complevel": 4} for v in ds.data_vars}
-    tmp = dst.with_name(dst.name + ".tmp")
+    tmp = dst.with_name(f".{dst.name}.tmp")
     ds.to_netcdf(tmp, encoding=encoding)
     tmp.replace(dst)
     return dst.stat().st_size
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="bandsim keep", description=__doc__.splitlines()[0])
     p.add_argument("name", help="folder under docs/data/")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--study", help="the study's name: its folder results/STUDY/ (default: NAME)")
     where.add_argument("--results", help="the study's results folder (default: results/STUDY/)")
     p.add_argument("--runs", nargs="*", help="run ids (default: every results/runs/<run>/cs.nc)")
     p.add_argument("--no-summary", action="store_true", help="do not copy results/summary/*.csv")
+    p.add_argument("--data", default="docs/data", help="the kept data's folder (default docs/data)")
     a = p.parse_args(argv)
     results = Path(a.results) if a.results else Path("results") / (a.study or a.name)
-    out = HERE / a.name
+    out = Path(a.data) / a.name
     if not (results / "runs").is_dir():
         raise SystemExit(f"{results / 'runs'} does not exist: run the study first (or give --study / --results)")
     out.mkdir(parents=True, exist_ok=True)
@@ -71,7 +69,3 @@ def main(argv=None) -> int:
             tmp.replace(out / path.name)
     print(f"{len(runs)} runs kept in {out} ({total / 1e6:.1f} MB of run files)")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
