@@ -29,26 +29,35 @@ def bench_config(n_grains: int, threads: int = 1, **overrides) -> RunConfig:
     return base.replace(drum_length=length, n_grains=n_grains)
 
 
-def rotating_bed(cfg: RunConfig, warmup: int = 200):
-    """A settled bed of ``cfg``, rotating for ``warmup`` steps: (System, setup wall time in s)."""
-    # The untimed fill and settling use every thread Numba has (the thread count changes no
-    # bit); the warm-up and the timed steps run on cfg.threads.
+# Revolutions the drum turns, untimed, before a bed is timed. A bed that has just started
+# turning is still at rest: its grains move so little that the list lasts ~12 steps at t_c/10,
+# where the flowing layer of a study's drum forces a rebuild every ~5 steps. Half a revolution
+# starts the avalanche that the study's runs spend their time in.
+FLOW_REV = 0.5
+
+
+def rotating_bed(cfg: RunConfig, warmup: int = 200, flow_rev: float = FLOW_REV):
+    """A settled bed of ``cfg``, rotating for ``flow_rev`` revolutions (on every thread Numba has)
+    and then ``warmup`` steps on cfg.threads: (System, setup wall time in s)."""
+    # The untimed fill, settling and flow use every thread Numba has (the thread count changes
+    # no bit); the warm-up and the timed steps run on cfg.threads.
     t0 = time.perf_counter()
     settle_threads = max(cfg.threads, min(numba.config.NUMBA_NUM_THREADS, os.cpu_count() or 1))
     system = prepare(cfg.replace(threads=settle_threads))
+    system.omega_drum = cfg.omega_drum
+    system.run(int(round(flow_rev / (cfg.rotation_rate * cfg.dt))))
     system.threads = cfg.threads
     setup = time.perf_counter() - t0
-    system.omega_drum = cfg.omega_drum
     system.run(warmup)
     return system, setup
 
 
-def bench(cfg: RunConfig, steps: int, warmup: int = 200, system=None) -> dict:
-    """Settle a bed, start rotation, run ``warmup`` steps, then time ``steps`` steps. With
+def bench(cfg: RunConfig, steps: int, warmup: int = 200, system=None, flow_rev: float = FLOW_REV) -> dict:
+    """Settle a bed, turn it ``flow_rev`` revolutions, run ``warmup`` steps, then time ``steps`` steps. With
     ``system`` (a rotating bed of ``cfg``, e.g. from ``rotating_bed``) no new bed is made: it runs
     ``warmup`` steps on cfg.threads and is timed as it stands (setup_wall_s is then 0)."""
     if system is None:
-        system, setup = rotating_bed(cfg, warmup)
+        system, setup = rotating_bed(cfg, warmup, flow_rev)
     else:
         system.threads, setup = cfg.threads, 0.0
         system.run(warmup)
@@ -67,6 +76,7 @@ def bench(cfg: RunConfig, steps: int, warmup: int = 200, system=None) -> dict:
         drum_length=cfg.drum_length,
         dt_fraction=cfg.dt_fraction,
         rebuilds=system.rebuilds - rebuilds,
+        rebuild_interval_steps=steps / max(1, system.rebuilds - rebuilds),
         neighbour_slots=int(system.row_start[-1]),
         blocks=system.n_blocks,
         memory_bytes_per_grain=memory_per_grain(system),
@@ -107,7 +117,8 @@ def list_statistics(system) -> dict:
                 flip_rate=float(np.mean(touch[1:] != touch[:-1])) if n_slots > 1 else 0.0)
 
 
-def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None) -> dict:
+def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None,
+            flow_rev: float = FLOW_REV) -> dict:
     """Where a step's time goes, on a settled rotating bed.
 
     First ``steps`` real steps are timed (rebuilds and all) and the rebuilds counted. Then each
@@ -127,7 +138,7 @@ def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None) -
     from .kernels import step as st
 
     if system is None:
-        s, _ = rotating_bed(cfg, warmup)
+        s, _ = rotating_bed(cfg, warmup, flow_rev)
     else:  # a rotating bed of cfg, as in bench()
         s = system
         s.threads = cfg.threads

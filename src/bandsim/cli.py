@@ -87,13 +87,13 @@ def cmd_bench(args) -> int:
     if args.profile:
         from .bench import format_profile, profile
 
-        res = profile(cfg, args.steps)
+        res = profile(cfg, args.steps, flow_rev=args.flow_rev)
         if args.json:
             _print_json(res)
         else:
             print(format_profile(res))
         return 0
-    res = bench(cfg, args.steps)
+    res = bench(cfg, args.steps, flow_rev=args.flow_rev)
     if args.json:
         _print_json(res)
     else:
@@ -260,6 +260,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--steps", type=int, default=2000)
     b.add_argument("--threads", type=int, default=None)
     b.add_argument("--dt-fraction", type=float, default=None)
+    b.add_argument("--flow-rev", type=float, default=0.5,
+                   help="revolutions turned, untimed, before timing, so that the bed flows as in a "
+                        "study's run (default 0.5; 0: a bed that has just started turning)")
     b.add_argument("--profile", action="store_true",
                    help="time each part of a step (pairs, friction, walls, kick-drift, rebuild, sampling)")
     b.add_argument("--config", help="time this run config instead")

@@ -144,20 +144,28 @@ def build_half_list(xr, cells, cell_start, ncell, skin, row_tmp, row_start, nbr,
 
 
 @njit(parallel=True, **JIT)
-def remap_pair_memory(order, row_start, nbr, ft, old_row_start, old_nbr, old_ft):
+def remap_pair_memory(order, inverse, row_start, nbr, ft, old_row_start, old_nbr, old_ft):
     """Carry each contact's friction force (the solver's warm start) over to the new list.
-    order[i] is the old index of new grain i; a pair sits in the row of its lower index and its
-    force is the force on that grain, so it changes sign when the other grain becomes the row."""
-    for i in prange(order.size):
-        a = order[i]
-        for s in range(row_start[i], row_start[i + 1]):
-            b = order[nbr[s]]
+    order[i] is the old index of new grain i (``inverse`` gets the converse). Only the old slots
+    that hold a force are visited (a slot that did not touch holds zero, and about three in four
+    do not): each looks for its pair in the new row of the pair's lower new index. The force is
+    the force on the row's grain, so it changes sign when the other grain becomes the row."""
+    n = order.size
+    for i in prange(n):
+        inverse[order[i]] = i
+    for s in prange(row_start[n]):
+        ft[s, 0] = 0.0
+        ft[s, 1] = 0.0
+        ft[s, 2] = 0.0
+    for p in prange(n):
+        for q in range(old_row_start[p], old_row_start[p + 1]):
+            if old_ft[q, 0] == 0.0 and old_ft[q, 1] == 0.0 and old_ft[q, 2] == 0.0:
+                continue
+            a = inverse[p]
+            b = inverse[old_nbr[q]]
             row, other, sign = (a, b, 1.0) if a < b else (b, a, -1.0)
-            ft[s, 0] = 0.0
-            ft[s, 1] = 0.0
-            ft[s, 2] = 0.0
-            for q in range(old_row_start[row], old_row_start[row + 1]):
-                if old_nbr[q] == other:
+            for s in range(row_start[row], row_start[row + 1]):
+                if nbr[s] == other:
                     ft[s, 0] = sign * old_ft[q, 0]
                     ft[s, 1] = sign * old_ft[q, 1]
                     ft[s, 2] = sign * old_ft[q, 2]

@@ -148,7 +148,7 @@ def build_list(rows, grains, grid, old, new, block_start, drum, sizes):
     nb.assign_blocks(grid.cell_start, grid.ncell, block_start)
     if nb.check_block_reach(block_start, new.row_start, new.nbr) != nb.OK:
         return ERR_BLOCKS
-    nb.remap_pair_memory(grid.order, new.row_start, new.nbr, new.ft_pair, old.row_start, old.nbr,
+    nb.remap_pair_memory(grid.order, grid.id_tmp, new.row_start, new.nbr, new.ft_pair, old.row_start, old.nbr,
                          old.ft_pair)
     _mark_near_walls(rows.xr, rows.kin, grains.near_wall, 0.5 * grid.skin, drum.drum_radius,
                      drum.drum_length)
