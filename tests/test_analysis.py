@@ -836,3 +836,20 @@ def test_rates_harness_smoke(tmp_path):
     doc.write_text("a\n<!-- table: t1 -->\nold\n<!-- /table -->\nb\n<!-- table: t2 -->\nkeep\n<!-- /table -->\n")
     assert rates.render_docs(doc, {"t1": "| new |"}) == ["t1"]
     assert doc.read_text() == "a\n<!-- table: t1 -->\n| new |\n<!-- /table -->\nb\n<!-- table: t2 -->\nkeep\n<!-- /table -->\n"
+
+
+def test_analyze_dataset_composed_of_its_measures_gives_the_earlier_record():
+    """analyze_dataset is the composition of one record per measure (provenance, final state,
+    windowed tests): on a kept run file it gives every key and value the single function gave
+    (tests/data/analyze_L20cm_c0.50_s1.json, written by it before the split)."""
+    from pathlib import Path
+
+    from bandsim.analysis.metrics import MEASURES, AnalysisOptions
+
+    root = Path(__file__).resolve().parents[1]
+    earlier = json.loads((root / "tests" / "data" / "analyze_L20cm_c0.50_s1.json").read_text())
+    now = analyze_file(root / "docs" / "data" / "study_2x2" / "L20cm_c0.50_s1.nc")
+    assert json.loads(json.dumps(now)) == earlier
+    assert [m.__name__ for m in MEASURES] == ["provenance", "final_state", "windowed_tests"]
+    with pytest.raises(TypeError, match="colour"):
+        AnalysisOptions(colour=1)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+from dataclasses import dataclass
 from numbers import Integral, Real
 
 import numpy as np
@@ -28,6 +30,8 @@ __all__ = [
     "open_run",
     "analyze",
     "analyze_dataset",
+    "AnalysisOptions",
+    "MEASURES",
     "analyze_file",
 ]
 
@@ -95,24 +99,10 @@ def run_parameters(attrs) -> dict:
     return _plain(params)
 
 
-def _find(params: dict, key: str):
-    """Value of ``key`` in a (possibly nested) parameter dict, case-insensitive; None if absent."""
-    for k, v in params.items():
-        if str(k).lower() == key:
-            return v
-    for v in params.values():
-        if isinstance(v, dict):
-            found = _find(v, key)
-            if found is not None:
-                return found
-    return None
-
-
-def _radius(params: dict, attrs, key: str):
-    value = _find(params, key)
-    if not isinstance(value, Real):
-        value = attrs.get(key)
-    return float(value) if isinstance(value, (Real, np.floating, np.integer)) and not isinstance(value, bool) else None
+def _number(value):
+    """A real number (not a bool) as float, else None."""
+    ok = isinstance(value, (Real, np.floating, np.integer)) and not isinstance(value, bool)
+    return float(value) if ok else None
 
 
 def _mean_or_none(values):
@@ -120,101 +110,102 @@ def _mean_or_none(values):
     return float(np.mean(values)) if values else None
 
 
-def analyze_dataset(
-    ds,
-    window=None,
-    last_fraction: float = 0.1,
-    transient_fraction: float = 0.2,
-    min_band_width: int = 2,
-    alpha: float = 0.01,
-    band_level: float = DEFAULT_LEVEL,
-    min_cycles: int = DEFAULT_MIN_CYCLES,
-    cap_level: float = 0.01,
-) -> dict:
-    """All one-run metrics as a JSON-serialisable dict (plain floats, ints, bools, str, None).
+@dataclass(frozen=True)
+class AnalysisOptions:
+    """The options of the one-run analysis (docs/analysis.md): ``window`` (rev) of the time-resolved
+    tests (None: the run's window before its first merging, else ``transient_fraction``), the
+    final state's share of the record ``last_fraction``, the bands' ``min_band_width`` (slices) and
+    ``band_level``, the oscillation test's ``alpha`` and ``min_cycles``, the cap layers' ``cap_level``."""
 
-    ``window`` = (from_rev, to_rev), either end None for the record's: the window of the
-    time-resolved tests (oscillation, band motion, phase of the halves, band-limited
-    fluctuations); default (None) the run's own ``pre_merging_window`` (from where the band
-    pattern forms to before its first merging; the record after its first
-    ``transient_fraction`` when no pattern forms). The final state (bands, Delta_seg, cap
-    layers, radial core) is always the last ``last_fraction`` of the record. docs/analysis.md
-    defines every key.
-    """
-    validate_schema(ds)
+    window: tuple | None = None
+    last_fraction: float = 0.1
+    transient_fraction: float = 0.2
+    min_band_width: int = 2
+    alpha: float = 0.01
+    band_level: float = DEFAULT_LEVEL
+    min_cycles: int = DEFAULT_MIN_CYCLES
+    cap_level: float = 0.01
+
+
+def final_state(ds, opt: AnalysisOptions) -> dict:
+    """The final state, over the last ``last_fraction`` of the record: Delta_seg and its halves
+    against the mixed bed's floor, the bands (significance test), the cap layers, the radial index
+    (whole drum, in the L-band slices, per L-band) and the core index of the first revolutions."""
     cs = ds["cs"].transpose("time", "z").values
     rotation = np.asarray(ds["rotation"].values, dtype=float)
     z = np.asarray(ds["z"].values, dtype=float)
     drum_length = float(ds.attrs["drum_length"])
     params = run_parameters(ds.attrs)
-    r_small = _radius(params, ds.attrs, "r_small")
-
-    series = delta_seg_series(ds)
-    final = final_window(rotation, last_fraction)
+    r_small = _number(params.get("r_small"))
+    r_small = _number(ds.attrs.get("r_small")) if r_small is None else r_small
+    final = final_window(rotation, opt.last_fraction)
     keys = ["delta_seg", "delta_seg_left", "delta_seg_right", "delta_seg_left_paper", "delta_seg_right_paper"]
-    means = series.loc[final, keys].mean()
+    means = delta_seg_series(ds).loc[final, keys].mean()
     n_counted = int(round(float(cs[final].sum(axis=1).mean())))
     profile = cs[final].mean(axis=0)
     expected, _ = mixed_expectation(z, drum_length, profile.sum(), r_small)
-    bands = count_bands(profile, expected=expected, min_width=min_band_width, level=band_level)
-    events = pattern_and_merging(band_count_timeline(ds, min_width=min_band_width, level=band_level))
-    window_source = "given"
-    if window is None:
-        window = window_before_merging(rotation, events, transient_fraction=transient_fraction)
-        window_source = "pre_merging" if events["formed_rev"] is not None else "transient"
-    osc = detect_oscillation(cs, rotation, z, transient_fraction=transient_fraction, alpha=alpha, window=window,
-                             min_cycles=min_cycles)
-    freq = osc.frequency_per_rotation if osc.oscillating else None
-    phase = halves_phase(series, freq, window, transient_fraction, min_cycles)
-    tracks, _ = band_tracks(ds, window, transient_fraction, min_band_width, band_level)
-    motion = band_motion_summary(tracks, freq, min_cycles)
-    inner = [m for m in motion if not m["at_wall"]]
-    window_used = (osc.window_from_rev, osc.window_to_rev)
-    if window_used[1] - window_used[0] >= SEGMENT_REV:
-        fluct = halves_band_variance(ds, window_used)
-        desc = paper_descriptors(ds, window_used, min_width=min_band_width, level=band_level)
-    else:  # shorter than one Welch segment: no band-limited fluctuation is measured
-        fluct = dict.fromkeys(halves_band_variance_keys())
-        desc = dict(halves=dict(phase_deg=None, coherence=None, dominant_period_rev=None), bands=[], neighbours=[],
-                    periods_rev=None, l_band_position_rms_m=None, l_band_width_rms_m=None,
-                    s_band_position_rms_m=None, s_band_width_rms_m=None)
-
+    bands = count_bands(profile, expected=expected, min_width=opt.min_band_width, level=opt.band_level)
+    edges = slice_edges(z, drum_length)
     radial = None
     if "radial_segregation" in ds.data_vars:
         radial = float(np.nanmean(np.asarray(ds["radial_segregation"].values, dtype=float)[final]))
-    core = radial_core_series(ds, min_width=min_band_width)
+    core = radial_core_series(ds, min_width=opt.min_band_width)
     core_final = core.loc[final, "core_l_bands"] if len(core) else []
-    per_band = radial_core_per_band(ds, bands["bands"], final)
-
-    edges = slice_edges(z, drum_length)
-    mu_ss, mu_ll = _find(params, "mu_ss"), _find(params, "mu_ll")
-    contrast = mu_ss / mu_ll if isinstance(mu_ss, Real) and isinstance(mu_ll, Real) and mu_ll else None
-    lo, hi = osc.window_from_rev, osc.window_to_rev
-    out = {
-        "rotations": float(rotation.max()),
-        "n_samples": int(cs.shape[0]),
-        "n_slices": int(cs.shape[1]),
-        "schema_version": ds.attrs.get("schema_version"),
-        "complete": bool(ds.attrs.get("complete", 1)),
-        "stop_reason": ds.attrs.get("stop_reason", ""),
-        "engine_digest": ds.attrs.get("engine_digest"),
-        "delta_seg": means["delta_seg"],
-        "delta_seg_left": means["delta_seg_left"],
-        "delta_seg_right": means["delta_seg_right"],
-        "delta_seg_left_paper": means["delta_seg_left_paper"],
-        "delta_seg_right_paper": means["delta_seg_right_paper"],
+    return {
+        **{k: means[k] for k in keys},
         "delta_seg_mixed": delta_seg_mixed(n_counted, cs.shape[1], drum_length, z=z),
         "band_state": bands["state"],
-        "n_s_bands": bands["n_s_bands"],
-        "n_l_bands": bands["n_l_bands"],
-        "n_s_bands_paper": bands["n_s_bands_paper"],
-        "n_l_bands_paper": bands["n_l_bands_paper"],
-        "wall_bands": bands["wall_bands"],
+        **{k: bands[k] for k in ("n_s_bands", "n_l_bands", "n_s_bands_paper", "n_l_bands_paper", "wall_bands")},
         "bands": [dict(species=sp, z_from_m=float(edges[a]), z_to_m=float(edges[b]), statistic=t)
                   for (sp, a, b), t in zip(bands["bands"], bands["band_statistics"])],
         "band_min_width": bands["min_width"],
         "band_level": bands["band_level"],
         "band_critical": bands["band_critical"],
+        **cap_layers(ds, final, level=opt.cap_level),
+        "radial_segregation": radial,
+        "radial_core_l_bands": _mean_or_none(list(core_final)),
+        "radial_core_per_l_band": radial_core_per_band(ds, bands["bands"], final),
+        **core_index_early(ds, min_width=opt.min_band_width),
+    }
+
+
+def _no_descriptors() -> dict:
+    """paper_descriptors' record when the window is shorter than one Welch segment."""
+    return dict(halves=dict(phase_deg=None, coherence=None, dominant_period_rev=None), bands=[], neighbours=[],
+                periods_rev=None, l_band_position_rms_m=None, l_band_width_rms_m=None,
+                s_band_position_rms_m=None, s_band_width_rms_m=None)
+
+
+def windowed_tests(ds, opt: AnalysisOptions) -> dict:
+    """The time-resolved tests over the window (the given one, else the run's own before its first
+    merging): the band pattern's formation and merging, the 2-D Fourier oscillation test, the
+    halves' band-limited variance and phase, the band descriptors' fluctuations and the band motion."""
+    cs = ds["cs"].transpose("time", "z").values
+    rotation = np.asarray(ds["rotation"].values, dtype=float)
+    z = np.asarray(ds["z"].values, dtype=float)
+    events = pattern_and_merging(band_count_timeline(ds, min_width=opt.min_band_width, level=opt.band_level))
+    window, window_source = opt.window, "given"
+    if window is None:
+        window = window_before_merging(rotation, events, transient_fraction=opt.transient_fraction)
+        window_source = "pre_merging" if events["formed_rev"] is not None else "transient"
+    osc = detect_oscillation(cs, rotation, z, transient_fraction=opt.transient_fraction, alpha=opt.alpha,
+                             window=window, min_cycles=opt.min_cycles)
+    freq = osc.frequency_per_rotation if osc.oscillating else None
+    phase = halves_phase(delta_seg_series(ds), freq, window, opt.transient_fraction, opt.min_cycles)
+    tracks, _ = band_tracks(ds, window, opt.transient_fraction, opt.min_band_width, opt.band_level)
+    motion = band_motion_summary(tracks, freq, opt.min_cycles)
+    inner = [m for m in motion if not m["at_wall"]]
+    lo, hi = osc.window_from_rev, osc.window_to_rev
+    if hi - lo >= SEGMENT_REV:
+        fluct = halves_band_variance(ds, (lo, hi))
+        desc = paper_descriptors(ds, (lo, hi), min_width=opt.min_band_width, level=opt.band_level)
+    else:  # shorter than one Welch segment: no band-limited fluctuation is measured
+        fluct, desc = dict.fromkeys(halves_band_variance_keys()), _no_descriptors()
+
+    def amplitude(species, key):
+        return _mean_or_none([m[key] for m in inner if m["species"] == species])
+
+    return {
         "oscillating": osc.oscillating,
         "oscillation_period_rotations": osc.period_rotations,
         "oscillation_strength": osc.strength,
@@ -233,45 +224,66 @@ def analyze_dataset(
         "halves_cross_phase_deg": desc["halves"]["phase_deg"],
         "halves_coherence": desc["halves"]["coherence"],
         "halves_dominant_period_rev": desc["halves"]["dominant_period_rev"],
-        "l_band_position_rms_m": desc["l_band_position_rms_m"],
-        "l_band_width_rms_m": desc["l_band_width_rms_m"],
-        "s_band_position_rms_m": desc["s_band_position_rms_m"],
-        "s_band_width_rms_m": desc["s_band_width_rms_m"],
+        **{k: desc[k] for k in ("l_band_position_rms_m", "l_band_width_rms_m", "s_band_position_rms_m",
+                                "s_band_width_rms_m")},
         "band_fluctuations": desc["bands"],
         "neighbour_fluctuations": desc["neighbours"],
         **phase,
         "band_motion": motion,
-        "l_band_position_amplitude_m": _mean_or_none([m["centre_amplitude_m"] for m in inner if m["species"] == "L"]),
-        "l_band_width_amplitude_m": _mean_or_none([m["width_amplitude_m"] for m in inner if m["species"] == "L"]),
-        "s_band_position_amplitude_m": _mean_or_none([m["centre_amplitude_m"] for m in inner if m["species"] == "S"]),
-        "s_band_width_amplitude_m": _mean_or_none([m["width_amplitude_m"] for m in inner if m["species"] == "S"]),
-        **cap_layers(ds, final, level=cap_level),
-        "radial_segregation": radial,
-        "radial_core_l_bands": _mean_or_none(list(core_final)),
-        "radial_core_per_l_band": per_band,
-        **core_index_early(ds, min_width=min_band_width),
-        "drum_length": drum_length,
+        "l_band_position_amplitude_m": amplitude("L", "centre_amplitude_m"),
+        "l_band_width_amplitude_m": amplitude("L", "width_amplitude_m"),
+        "s_band_position_amplitude_m": amplitude("S", "centre_amplitude_m"),
+        "s_band_width_amplitude_m": amplitude("S", "width_amplitude_m"),
+        "fluctuation_periods_rev": desc["periods_rev"],
+    }
+
+
+def provenance(ds, opt: AnalysisOptions) -> dict:
+    """What the record is and where it came from: its size and file (schema, completeness, engine),
+    the run's drum, counts and friction (read by key from its configuration) and the configuration."""
+    params = run_parameters(ds.attrs)
+    mu_ss, mu_ll = _number(params.get("mu_ss")), _number(params.get("mu_ll"))
+    return {
+        "rotations": float(np.asarray(ds["rotation"].values, dtype=float).max()),
+        "n_samples": int(ds.sizes["time"]),
+        "n_slices": int(ds.sizes["z"]),
+        "schema_version": ds.attrs.get("schema_version"),
+        "complete": bool(ds.attrs.get("complete", 1)),
+        "stop_reason": ds.attrs.get("stop_reason", ""),
+        "engine_digest": ds.attrs.get("engine_digest"),
+        "drum_length": float(ds.attrs["drum_length"]),
         "rotation_rate": float(ds.attrs["rotation_rate"]),
         "n_small": ds.attrs["n_small"],
         "n_large": ds.attrs["n_large"],
-        "seed": _find(params, "seed"),
-        "mu_ss": mu_ss,
-        "mu_ll": mu_ll,
-        "contrast": contrast,
+        "seed": params.get("seed"),
+        "mu_ss": params.get("mu_ss"),
+        "mu_ll": params.get("mu_ll"),
+        "contrast": mu_ss / mu_ll if mu_ss is not None and mu_ll else None,
         "params": params,
-        "analysis": {
-            "window": [lo, hi],
-            "last_fraction": last_fraction,
-            "transient_fraction": transient_fraction,
-            "min_band_width": min_band_width,
-            "alpha": alpha,
-            "band_level": band_level,
-            "min_cycles": min_cycles,
-            "cap_level": cap_level,
-            "window_source": window_source,
-            "fluctuation_periods_rev": desc["periods_rev"],
-        },
     }
+
+
+# The measures of one run, each a record of its own keys; analyze_dataset composes them. A new
+# measure is a function (ds, AnalysisOptions) -> dict added here.
+MEASURES = (provenance, final_state, windowed_tests)
+
+
+def analyze_dataset(ds, window=None, **options) -> dict:
+    """All one-run metrics as a JSON-serialisable dict (plain floats, ints, bools, str, None): the
+    records of ``MEASURES`` (provenance, final state, windowed tests) and the options used
+    (``analysis``). ``window`` (rev) and ``options``: ``AnalysisOptions``. The window of the
+    time-resolved tests is ``window``, else the run's own before its first merging (from where its
+    band pattern forms, ``window_before_merging``), else the record after ``transient_fraction``.
+    The final state is always the last ``last_fraction`` of the record. docs/analysis.md defines
+    every key."""
+    validate_schema(ds)
+    opt = AnalysisOptions(window=window, **options)
+    out = {}
+    for measure in MEASURES:
+        out.update(measure(ds, opt))
+    out["analysis"] = {**dataclasses.asdict(opt), "window": [out["window_from_rev"], out["window_to_rev"]],
+                       "window_source": out["window_source"],
+                       "fluctuation_periods_rev": out.pop("fluctuation_periods_rev")}
     return _plain(out)
 
 
