@@ -1,11 +1,11 @@
-"""Measured error rates of the analysis's calls on generated fields: the tables of docs/analysis.md.
+"""Measured error rates of the analysis's calls on generated fields: the tables of docs/validation.md.
 
     python benchmarks/analysis_rates.py [--parts oscillation,bands] [--trials-scale F] [--seed N]
-        [--out docs/data/analysis] [--docs docs/analysis.md]
+        [--out docs/data/analysis] [--docs docs/validation.md]
 
 Monte Carlo on the fields of ``bandsim.synthetic`` at the sizes of the reproduction and of the
 study drums (``SIZES``). Each part writes CSV files under --out (one a table, every number the
-docs quote); --docs then rewrites the tables of docs/analysis.md between their
+docs quote); --docs then rewrites the tables of docs/validation.md between their
 ``<!-- table: NAME -->`` and ``<!-- /table -->`` markers from those files (``--docs`` alone, with
 --parts none, only re-renders). Both written through a temporary name. About 10 minutes on one
 core at --trials-scale 1 (the oscillation part nearly all of it).

@@ -1,7 +1,7 @@
 """Analysis of bandsim run files (docs/schema.md): segregation, bands, oscillations, caps, merging.
 
-Reads only the run-file schema; never imports the engine. Definitions and measured error rates:
-docs/analysis.md. The entry point for one run is ``analyze_dataset(ds, window=(from_rev, to_rev))``
+Reads only the run-file schema; never imports the engine. Definitions: docs/analysis.md;
+measured error rates: docs/validation.md. The entry point for one run is ``analyze_dataset(ds, window=(from_rev, to_rev))``
 (``analyze`` is the same function) or ``analyze_file(path, window=...)``; between runs,
 ``comparative_oscillation(contrast_runs, control_runs)``.
 """

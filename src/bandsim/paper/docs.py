@@ -67,10 +67,15 @@ def _module(path: Path):
 
 
 def analysis_tables() -> dict:
+    """docs/analysis.md: the calls of the kept runs, old and new (benchmarks/calls_old_new.py)."""
+    return _module(ROOT / "benchmarks" / "calls_old_new.py").doc_tables(DATA / "analysis")
+
+
+def validation_tables() -> dict:
+    """docs/validation.md: the analysis's measured error rates (benchmarks/analysis_rates.py)."""
     rates = _module(ROOT / "benchmarks" / "analysis_rates.py")
-    calls = _module(ROOT / "benchmarks" / "calls_old_new.py")
     folder = DATA / "analysis"
-    return {**rates.oscillation_tables(folder), **rates.band_tables(folder), **calls.doc_tables(folder)}
+    return {**rates.oscillation_tables(folder), **rates.band_tables(folder)}
 
 
 def speed_tables() -> dict:
@@ -168,6 +173,7 @@ def study_tables() -> dict:
 
 TABLES: dict[str, Callable[[], dict]] = {
     "docs/analysis.md": analysis_tables,
+    "docs/validation.md": validation_tables,
     "docs/speed.md": speed_tables,
     "docs/accuracy.md": accuracy_tables,
     "docs/reproduction.md": reproduction_tables,

@@ -290,7 +290,7 @@ def claims_table(claims: dict, merging_shares_: dict) -> str:
         "5a", "no oscillation with equal friction (B), oscillation with μ_SS ≠ μ_LL (C): 2-D Fourier "
         "transform of c_s(z, t) before merging",
         "window from the first band pattern to each run's first merging: " + "; ".join(osc(r, c) for r, c in claims.items())
-        + ". What the test finds at this size: the detection tables of [docs/analysis.md](analysis.md).",
+        + ". What the test finds at this size: the detection tables of [docs/validation.md](validation.md).",
         verdict))
     # 5b: the halves
     rows.append((
