@@ -119,6 +119,10 @@ def test_bad_kind_and_missing_runs_name_them(tmp_path):
         make("A", [tmp_path], tmp_path / "out")
     with pytest.raises(FileNotFoundError, match="no run file of 'B'"):
         make("claims", [tmp_path], tmp_path / "out")
+    from bandsim.cli import main
+
+    assert main(["paper", "claims", "--runs", str(tmp_path), "--out", str(tmp_path / "out")]) == 2
+    assert main(["docs", "--check", "--root", str(ROOT)]) == 0  # the docs command, passed its arguments
 
 
 @pytest.mark.slow

@@ -205,7 +205,12 @@ def cmd_coremap(args) -> int:
 def cmd_paper(args) -> int:
     from .paper.make import make
 
-    record = _input_errors(lambda: make(args.kind, args.runs, args.out, args.figures, tables=not args.records_only))
+    from .params import ArgumentError
+
+    try:
+        record = _input_errors(lambda: make(args.kind, args.runs, args.out, args.figures, tables=not args.records_only))
+    except FileNotFoundError as exc:  # a run the kind needs is in none of the folders: bad input
+        raise ArgumentError(str(exc)) from None
     print(f"bandsim paper {args.kind}: {len(record)} records written to {args.out}")
     return 0
 
