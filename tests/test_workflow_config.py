@@ -143,6 +143,9 @@ def test_study_files_for_the_long_runs_dry_run(tmp_path):
         priority = job_priorities(out, "simulate")
         longest = st.longest_first()[0]
         assert priority[longest] == max(priority.values()), (name, priority)
+        # the reproductions end with their paper: folder (leads has none)
+        assert (job_counts(out).get("paper"), st.paper) == ((1, st.paper) if name != "leads" else (None, None)), name
+        assert all(f in out for f in st.paper_files()), name
     assert not (root / "results").exists()
 
 
