@@ -54,6 +54,8 @@ if STUDY.phase_axes:
     SUMMARY += [f"{R}/summary/phase_{name}.{ext}" for name in ("oscillation", "bands", "cap_layer")
                 for ext in ("csv", "png")]
 RUN_FILES = ["metrics.json", "delta_seg.csv", "spacetime.png", "binary.png", "delta_seg.png"]
+# the 3-D view of the drum, for each run that records particle snapshots (snapshot_revolutions)
+DRUM_VIEWS = [f"{R}/runs/{rid}/drum_3d.png" for rid in RUNS if study.has_snapshots(STUDY.runs[rid].config)]
 
 
 def run_files_if(measure_needs_them):
@@ -67,6 +69,7 @@ rule all:
     input:
         SUMMARY,
         expand(f"{R}/runs/{{run}}/{{name}}", run=RUNS, name=RUN_FILES),
+        DRUM_VIEWS,
 
 
 # The study line (name, folder, size, expected cost), in the main process only (not in each

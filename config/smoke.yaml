@@ -20,6 +20,7 @@ run:
   sample_every_rev: 0.05     # 41 samples: enough for the oscillation test to run
   dt_fraction: 15
   slice_width: 0.005         # m: 10 and 16 slices
+  snapshot_revolutions: [2]  # every grain's position at the end: the 3-D view of each run (rule drum_view)
   threads: 1
 
 resources:

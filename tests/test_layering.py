@@ -1,7 +1,7 @@
 """The module layering of the guide: no file imports a module above it.
 
-params/threads < kernels < system/fill/observe/store/checkpoint/recorder < runner < analysis/plots
-(the schema only) < study/cli/command. The engine (what a run executes) is derived from the
+params/threads < kernels < system/fill/observe/store/checkpoint/recorder < runner < analysis/plots/
+export/render (the schema only) < study/cli/command. The engine (what a run executes) is derived from the
 imports of bandsim.runner (bandsim.provenance.engine_modules), not listed here, so a new engine
 module is covered at once.
 """
@@ -22,7 +22,7 @@ LEVELS = {
     "kernels": 1,
     "system": 2, "fill": 2, "observe": 2, "store": 2, "checkpoint": 2, "recorder": 2,
     "runner": 3, "record": 3, "collide": 3, "bench": 3,
-    "analysis": 4, "plots": 4, "synthetic": 4,
+    "analysis": 4, "plots": 4, "synthetic": 4, "export": 4, "render": 4,
     "study": 5, "cli": 5, "command": 5, "accuracy": 5,
 }
 
@@ -62,15 +62,18 @@ def test_engine_is_derived_and_complete():
                  "bandsim.kernels.integrate"):
         assert name in engine
     assert not any(m.startswith(("bandsim.analysis", "bandsim.study", "bandsim.plots", "bandsim.cli",
-                                 "bandsim.command")) for m in engine)
+                                 "bandsim.command", "bandsim.export", "bandsim.render")) for m in engine)
 
 
 def test_analysis_and_plots_never_import_the_engine():
     engine = set(provenance.engine_modules())
-    readers = [m for m in _modules() if m.startswith(("bandsim.analysis", "bandsim.plots", "bandsim.synthetic"))]
-    assert len(readers) >= 7
+    readers = [m for m in _modules() if m.startswith(("bandsim.analysis", "bandsim.plots", "bandsim.synthetic",
+                                                      "bandsim.render"))]
+    assert len(readers) >= 8
     for module in readers:
         assert not provenance.bandsim_imports(module) & engine, module
+    # the export writes its files with the one atomic-write helper the engine uses too, nothing else of it
+    assert provenance.bandsim_imports("bandsim.export") & engine == {"bandsim.atomic"}
 
 
 def test_engine_digest_follows_the_engine_code_not_its_text(tmp_path, monkeypatch):

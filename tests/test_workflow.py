@@ -19,22 +19,20 @@ from __future__ import annotations
 
 import copy
 import json
-import os
 import re
 import shutil
 
 import numpy as np
 import pytest
 import yaml
-from wfhelpers import NEEDS_SNAKEMAKE, copy_workflow, file_tree, job_counts, jobs_of, run_all, snakemake, write_yaml
+from wfhelpers import (NEEDS_SNAKEMAKE, SMOKE_CORES, SMOKE_TIMEOUT_S, file_tree, job_counts, jobs_of, run_all,
+                       snakemake, write_yaml)
 
 from bandsim import study
 from bandsim.params import RunConfig
 
 pytestmark = NEEDS_SNAKEMAKE
 
-SMOKE_TIMEOUT_S = int(os.environ.get("BANDSIM_SMOKE_TIMEOUT_S", "420"))  # ~1.5 min here when idle; a hang must fail
-SMOKE_CORES = os.environ.get("BANDSIM_SMOKE_CORES", "2")  # 1 on a machine that is busy
 
 METRIC_KEYS = {
     "rotations", "n_samples", "n_slices", "delta_seg", "delta_seg_left", "delta_seg_right",
@@ -54,21 +52,10 @@ PHASE_BAND_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs"] + [
     "final_from_rev_min", "final_to_rev_max"]
 PHASE_CAP_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs", "n_caps_s", "n_caps_l", "n_caps_mixed",
                      "n_caps_none", "cap_layer_majority", "cap_s_share_mean", "cap_s_share_bed"]
-RUN_FIGURES = ("spacetime.png", "binary.png", "delta_seg.png")
+RUN_FIGURES = ("spacetime.png", "binary.png", "delta_seg.png", "drum_3d.png")  # every smoke run has a snapshot
 
 
-# ---- 1. the smoke study --------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    """The smoke study, run once with its report, as `make study` runs the default one:
-    (directory, Study, snakemake output)."""
-    root = copy_workflow(tmp_path_factory.mktemp("smoke"))
-    rc, out = snakemake(["--cores", SMOKE_CORES, "--configfile", "config/smoke.yaml",
-                         "--report", "results/smoke/report.html", "--report-after-run"], root, SMOKE_TIMEOUT_S)
-    assert rc == 0, f"smoke study failed (rc {rc}):\n{out[-6000:]}"
-    return root, study.Study.from_file(root / "config" / "smoke.yaml"), out
-
-
+# ---- 1. the smoke study (the fixture `smoke`: tests/conftest.py) ------------------------------------
 def test_smoke_study_outputs(smoke):
     import matplotlib.image as mpimg
     import pandas as pd
@@ -176,7 +163,7 @@ def test_smoke_report_has_every_figure_with_caption(smoke):
         for name in RUN_FIGURES:
             assert f"results/smoke/runs/{rid}/{name}" in html, (rid, name)
         for caption in ("Grey-scale space-time plot of run", "Binary space-time plot of run",
-                        "Segregation function of run"):
+                        "Segregation function of run", "The drum of run"):
             assert f"{caption} {rid}" in html, (caption, rid)
     for name in ("phase_oscillation.png", "phase_bands.png", "phase_cap_layer.png", "runs.csv", "summary.md"):
         assert f"results/smoke/summary/{name}" in html

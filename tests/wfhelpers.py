@@ -22,6 +22,8 @@ REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 WORKFLOW_PARTS = ("Snakefile", "config", "workflow", "profiles")
 DRY_TIMEOUT_S = 120
+SMOKE_TIMEOUT_S = int(os.environ.get("BANDSIM_SMOKE_TIMEOUT_S", "420"))  # ~1.5 min here when idle; a hang must fail
+SMOKE_CORES = os.environ.get("BANDSIM_SMOKE_CORES", "2")  # 1 on a machine that is busy
 NEEDS_SNAKEMAKE = pytest.mark.skipif(find_spec("snakemake") is None, reason="snakemake is not installed")
 
 

@@ -1,4 +1,4 @@
-"""The ``bandsim`` command: run, record, collide, bench, params, analyze, merging, coremap.
+"""The ``bandsim`` command: run, record, collide, bench, params, analyze, merging, coremap, export.
 
 Exit statuses: 0 success; 2 invalid input (a configuration or argument error, and only those);
 3 the engine stopped the simulation (NaN, grain out of the drum, overlap beyond the bound; the
@@ -201,6 +201,20 @@ def cmd_coremap(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    from .analysis import open_run
+    from .export import FORMATS, export_snapshots
+
+    ds = _input_errors(open_run, args.run)
+    written = _input_errors(export_snapshots, ds, args.output, snapshot=args.snapshot, all_snapshots=args.all,
+                            bands=args.bands, name=args.run)
+    kind = FORMATS[written[0].suffix.lower()]
+    n = int(ds.sizes["grain"])
+    print(f"wrote {written[0]} ({kind}): {n} grains" + (f", {len(written) - 1} snapshot files beside it"
+                                                        if len(written) > 1 else ""), file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="bandsim", description=__doc__.splitlines()[0])
     from . import __version__
@@ -288,6 +302,22 @@ def build_parser() -> argparse.ArgumentParser:
                    help="average the snapshots within this many revolutions of each (default 2.5)")
     k.add_argument("-o", "--output", required=True, help="figure to write (PNG)")
     k.set_defaults(func=cmd_coremap)
+
+    x = sub.add_parser("export", help="particle snapshots for OVITO (.dump) or ParaView (.vtu, .pvd): id, "
+                       "species, radius (and band) of every grain")
+    x.add_argument("run", help="run netCDF file with particle snapshots (snapshot_revolutions)")
+    x.add_argument("-o", "--output", required=True,
+                   help="file to write; its suffix gives the format: .vtu (one snapshot, ParaView), .pvd "
+                        "(ParaView time series: one NAME_0000.vtu per snapshot beside it), .dump (LAMMPS "
+                        "text dump, one frame per snapshot: OVITO)")
+    which = x.add_mutually_exclusive_group()
+    which.add_argument("--snapshot", type=int, default=None, metavar="K",
+                       help="snapshot index, 0 the first, -1 the last (default: the last; a .pvd: all)")
+    which.add_argument("--all", action="store_true", help="every snapshot (.pvd or .dump)")
+    x.add_argument("--bands", action="store_true",
+                   help="add each grain's band at the snapshot (index from the left cap, -1 none: the analysis's "
+                        "bands of that snapshot; its test's calibration costs seconds to minutes, once)")
+    x.set_defaults(func=cmd_export)
     return p
 
 

@@ -30,6 +30,7 @@ __all__ = [
     "phase_axis_label",
     "PHASE_AXIS_LABELS",
     "plot_drum_side",
+    "plot_drum_3d",
     "plot_large_by_band",
     "plot_band_tracks",
     "plot_radial_core",
@@ -475,6 +476,85 @@ def plot_drum_side(ds, path, snapshot=None, title: str | None = None) -> Path:
     ax.set_title(title or f"drum seen from the side at {rev:g} revolutions (grains to scale; "
                           f"small: orange, large: blue)")
     return _save(fig, path)
+
+
+def _view_rects(ds, pos_m, radius_m) -> dict:
+    """The rectangle (u0, u1, v0, v1) in m that each 3-D view shows: the drum's cross-section
+    along the axis, its length by its diameter from the side, with a margin."""
+    r_d = float(ds.attrs.get("drum_radius", np.abs(pos_m[:, :2]).max() + radius_m.max()))
+    length = float(ds.attrs["drum_length"])
+    pad = 0.05 * r_d
+    return {"axis": (-r_d - pad, r_d + pad, -r_d - pad, r_d + pad),
+            "side": (-pad, length + pad, -r_d - pad, r_d + pad)}
+
+
+def plot_drum_3d(ds, path, snapshot=None, title: str | None = None, renderer: str = "auto",
+                 height_px: int = 480) -> dict:
+    """The drum at one snapshot as in the paper's Fig. 1b: every grain a sphere of its own radius,
+    small orange and large blue, seen along the axis (from the right cap: x across, y up) and
+    from the side (z across from the left cap, y up), axes in cm.
+
+    ``renderer``: "ovito" (OVITO's Tachyon ray tracer, ``bandsim.render``), "matplotlib" (grains
+    as circles to scale, the nearer in front) or "auto" (OVITO where it can render, else
+    matplotlib). ``snapshot``: None (the last), an index, or revolutions. Returns {"path",
+    "renderer" (the one used, with its version), "seconds" (of the rendering), "snapshot_rotation"}."""
+    import time
+
+    from . import render
+
+    i = _snapshot(ds, snapshot)
+    pos = ds["snapshot_position"].isel(snapshot=i).transpose("grain", "xyz").values.astype(float)
+    radius = ds["grain_radius"].values.astype(float)
+    species = ds["grain_species"].values.astype(int)
+    rects = _view_rects(ds, pos, radius)
+    start = time.perf_counter()
+    images, used = None, "matplotlib"
+    if renderer in ("auto", "ovito"):
+        try:
+            images = render.ovito_views(pos, radius, species, rects, colours=(SMALL_COLOUR, LARGE_COLOUR),
+                                        height_px=height_px)
+            used = f"OVITO {render.ovito_version()} (Tachyon)"
+        except render.RendererUnavailable:
+            if renderer == "ovito":
+                raise
+    elif renderer != "matplotlib":
+        raise ValueError(f"renderer = {renderer!r}; allowed: auto, ovito, matplotlib")
+    widths = [rects[v][1] - rects[v][0] for v in ("axis", "side")]
+    height = rects["axis"][3] - rects["axis"][2]
+    fig = _figure(min(18.0, 2.0 + 4.2 * sum(widths) / height), 5.0)
+    grid = fig.add_gridspec(1, 2, width_ratios=widths, wspace=0.12)
+    colours = np.where(species == 0, SMALL_COLOUR, LARGE_COLOUR)
+    r_d = 100 * float(ds.attrs.get("drum_radius", (height / 2) / 1.05))
+    length = 100 * float(ds.attrs["drum_length"])
+    for col, (view, label) in enumerate((("axis", "along the axis (x across)"),
+                                         ("side", "from the side (axial position z across)"))):
+        ax = fig.add_subplot(grid[0, col])
+        u0, u1, v0, v1 = (100 * c for c in rects[view])
+        u, v = render.VIEWS[view]["u"], render.VIEWS[view]["v"]
+        if images is not None:
+            ax.imshow(images[view], extent=(u0, u1, v0, v1), origin="upper", interpolation="antialiased")
+        else:  # depth: distance from the viewer (right cap for the axis view, x = -inf for the side)
+            depth = -pos[:, 2] if view == "axis" else pos[:, 0]
+            _grains(ax, 100 * pos[:, u], 100 * pos[:, v], 100 * radius, colours, depth)
+        if view == "axis":
+            ax.add_patch(Circle((0, 0), r_d, fill=False, edgecolor="0.3", lw=0.8))
+            ax.set_xlabel("x (cm)")
+        else:
+            ax.add_patch(Rectangle((0, -r_d), length, 2 * r_d, fill=False, edgecolor="0.3", lw=0.8))
+            ax.set_xlabel("axial position z (cm)")
+        ax.set_xlim(u0, u1)
+        ax.set_ylim(v0, v1)
+        ax.set_aspect("equal")
+        if col == 0:
+            ax.set_ylabel("height y (cm)")
+        ax.set_title(label, fontsize=9)
+    rev = float(ds["snapshot_rotation"].values[i])
+    seconds = time.perf_counter() - start
+    fig.suptitle(title or f"drum at {rev:g} revolutions: {species.size} grains as spheres to scale "
+                          f"(small: orange, large: blue)", fontsize=10)
+    fig.text(0.99, 0.01, f"rendered with {used}", ha="right", va="bottom", fontsize=6, color="0.4")
+    _save(fig, path)
+    return {"path": str(path), "renderer": used, "seconds": seconds, "snapshot_rotation": rev}
 
 
 def plot_large_by_band(ds, path, t0: float, snapshots=None, title: str | None = None) -> Path:

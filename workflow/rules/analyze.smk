@@ -48,3 +48,28 @@ rule analyze_run:
         mem_mb=2000,
     script:
         "../scripts/analyze_run.py"
+
+
+rule drum_view:
+    # The drum at the run's last particle snapshot, grains as spheres coloured by species, along
+    # the axis and from the side (paper Fig. 1b): OVITO's software ray tracer where it can render
+    # (no GPU, no display), else matplotlib; the log says which and how long. Only runs that record
+    # snapshots (snapshot_revolutions) ask for it (Snakefile: DRUM_VIEWS).
+    input:
+        nc=f"{R}/runs/{{run}}/cs.nc",
+    output:
+        view=report(
+            f"{R}/runs/{{run}}/drum_3d.png",
+            caption="../report/drum_3d.rst",
+            category="Runs",
+            subcategory="{run}",
+            labels={"run": "{run}", "figure": "3-D view of the drum (Fig. 1b)"},
+        ),
+    log:
+        f"{R}/logs/drum_view/{{run}}.log",
+    priority: STUDY.analysis_priority
+    resources:
+        runtime=10,
+        mem_mb=2000,
+    script:
+        "../scripts/drum_view.py"

@@ -21,7 +21,7 @@ from .design import (DEFAULT_NAME, DERIVED_AXES, RUNTIME_KEYS, STUDY_CHECKPOINT_
                      design_axes, design_kind, expand_runs, format_number, lpt_wall_seconds, phase_axes, run_id)
 from .engine import WARM_CONFIG, engine_source_digest, numba_marker, warm_numba_cache
 from .jobs import checkpoint_dir_for, config_text, job_threads, log_to, run_simulation, write_run_config
-from .per_run import PERFORMANCE_ATTRS, analyze_dataset, analyze_run, write_json
+from .per_run import PERFORMANCE_ATTRS, analyze_dataset, analyze_run, drum_view, has_snapshots, write_json
 from .progress import progress, progress_line
 from .resources import RESOURCE_DEFAULTS, RESOURCES, estimate_resources
 from .summary import (OSCILLATION_MEASURES, RUNS_COLUMNS, band_count_table, engine_warning, oscillation_table,
@@ -31,8 +31,9 @@ __all__ = [
     "DEFAULT_NAME", "DEFAULT_STUDY", "DERIVED_AXES", "OSCILLATION_MEASURES", "PERFORMANCE_ATTRS", "RESERVED_NAMES",
     "RESOURCES", "RESOURCE_DEFAULTS", "RUNS_COLUMNS", "RUNTIME_KEYS", "STUDY_CHECKPOINT_EVERY_REV", "WARM_CONFIG",
     "Run", "Study", "StudyError", "analyze_dataset", "analyze_run", "axis_label", "band_count_table",
-    "checkpoint_dir_for", "compose", "config_text", "default_schema_path", "design_axes", "design_kind",
-    "engine_source_digest", "engine_warning", "estimate_resources", "expand_runs", "format_number", "job_threads",
+    "checkpoint_dir_for", "compose", "config_text", "default_schema_path", "design_axes", "design_kind", "drum_view",
+    "engine_source_digest", "engine_warning", "estimate_resources", "expand_runs", "format_number", "has_snapshots",
+    "job_threads",
     "load_study_file", "log_to", "lpt_wall_seconds", "merge", "numba_marker", "oscillation_table", "phase_axes",
     "progress", "progress_line", "run_id", "run_simulation", "runs_table", "schema", "validate_study",
     "warm_numba_cache", "write_json", "write_phase_diagrams", "write_run_config", "write_runs_csv",

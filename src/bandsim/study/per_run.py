@@ -1,4 +1,5 @@
-"""Analysis of one run: metrics.json, the Delta_seg series and the paper's three per-run figures.
+"""Analysis of one run: metrics.json, the Delta_seg series, the paper's three per-run figures and,
+for a run with particle snapshots, the 3-D view of the drum at the last one.
 
 Reads the run file through bandsim.analysis (the schema only) and draws with bandsim.plots.
 """
@@ -81,6 +82,30 @@ def analyze_run(nc_path, metrics_path, series_path, spacetime_path, binary_path,
                    title=f"{name}: segregation function\n{label}")
     write_json(metrics, metrics_path)
     return metrics
+
+
+def has_snapshots(config: dict) -> bool:
+    """True when a run's config records particle snapshots (snapshot_revolutions set and not empty):
+    such a run gets the 3-D view of its drum."""
+    return bool(config.get("snapshot_revolutions"))
+
+
+def drum_view(nc_path, view_path, run: str | None = None) -> dict:
+    """The 3-D view of the drum at the run's last snapshot (``bandsim.plots.plot_drum_3d``: OVITO's
+    ray tracer where it can render, else matplotlib); prints which renderer drew it and its time."""
+    import xarray as xr
+
+    from ..plots import plot_drum_3d
+
+    with xr.open_dataset(nc_path) as ds:
+        ds = ds.load()
+    name = run or Path(nc_path).parent.name
+    res = plot_drum_3d(ds, view_path, title=f"{name}: the drum at its last snapshot "
+                                            f"({float(ds['snapshot_rotation'].max()):g} rev), "
+                                            f"{ds.sizes['grain']} grains to scale (small: orange, large: blue)")
+    print(f"{name}: 3-D view at {res['snapshot_rotation']:g} rev rendered with {res['renderer']} "
+          f"in {res['seconds']:.1f} s")
+    return res
 
 
 def _run_label(m: dict) -> str:
