@@ -26,7 +26,7 @@ CHROMIUM = Path(os.environ.get("BANDSIM_CHROMIUM", "/usr/bin/chromium"))
 # headless, and nothing that reaches the network or needs a GPU or a display
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync", "--no-first-run"]
-LOAD_TIMEOUT_MS = 60_000
+LOAD_TIMEOUT_MS = 120_000  # 3 s here when the machine is idle
 RUN_FIGURES = ("spacetime.png", "binary.png", "delta_seg.png", "drum_3d.png")
 PHASE_FIGURES = ("phase_oscillation.png", "phase_bands.png", "phase_cap_layer.png")
 
@@ -93,7 +93,8 @@ def test_every_figure_of_the_study_loads_in_the_browser(report):
 
 def test_results_tables_are_not_empty(report):
     """The report's own table of one run's results (its menu: Runs, then the run) lists that run's
-    figures; the study's runs.csv, as the report carries it, has one row per run."""
+    figures, and its 3-D view opens from there; the study's runs.csv, as the report carries it, has
+    one row per run."""
     page, errors, st, _ = report
     rid = st.ids[0]
     page.get_by_text("Runs", exact=True).first.click()
@@ -104,6 +105,13 @@ def test_results_tables_are_not_empty(report):
     assert len(table.locator("tr").all()) >= 1 + len(RUN_FIGURES), text
     for label in ("space-time", "binary", "segregation function", "3-D view"):
         assert label in text, (label, text)
+
+    # the run's 3-D view, opened from its row (the eye), is shown and loads
+    table.locator("tr", has_text="3-D view").locator("a[iconname=eye]").click()
+    uri = page.evaluate("results")[f"results/smoke/runs/{rid}/drum_3d.png"]["data_uri"]
+    shown = "uri => [...document.querySelectorAll('#app img')].find(img => img.src === uri && img.complete)"
+    page.wait_for_function(shown, arg=uri, timeout=LOAD_TIMEOUT_MS)
+    assert page.evaluate(f"uri => ({shown})(uri).naturalWidth", uri) > 100
 
     results = page.evaluate("results")
     runs_csv = results["results/smoke/summary/runs.csv"]

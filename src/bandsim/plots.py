@@ -550,7 +550,7 @@ def plot_drum_3d(ds, path, snapshot=None, title: str | None = None, renderer: st
         ax.set_title(label, fontsize=9)
     rev = float(ds["snapshot_rotation"].values[i])
     seconds = time.perf_counter() - start
-    fig.suptitle(title or f"drum at {rev:g} revolutions: {species.size} grains as spheres to scale "
+    fig.suptitle(title or f"drum at {rev:.4g} revolutions: {species.size:,} grains as spheres to scale "
                           f"(small: orange, large: blue)", fontsize=10)
     fig.text(0.99, 0.01, f"rendered with {used}", ha="right", va="bottom", fontsize=6, color="0.4")
     _save(fig, path)

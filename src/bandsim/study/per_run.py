@@ -101,9 +101,9 @@ def drum_view(nc_path, view_path, run: str | None = None) -> dict:
         ds = ds.load()
     name = run or Path(nc_path).parent.name
     res = plot_drum_3d(ds, view_path, title=f"{name}: the drum at its last snapshot "
-                                            f"({float(ds['snapshot_rotation'].max()):g} rev), "
-                                            f"{ds.sizes['grain']} grains to scale (small: orange, large: blue)")
-    print(f"{name}: 3-D view at {res['snapshot_rotation']:g} rev rendered with {res['renderer']} "
+                                            f"({float(ds['snapshot_rotation'].max()):.4g} rev), "
+                                            f"{ds.sizes['grain']:,} grains to scale (small: orange, large: blue)")
+    print(f"{name}: 3-D view at {res['snapshot_rotation']:.4g} rev rendered with {res['renderer']} "
           f"in {res['seconds']:.1f} s")
     return res
 
