@@ -44,8 +44,12 @@ os.environ["BANDSIM_STUDY_CORES"] = str(CORES)
 # missing; rule numba_cache makes it, and the simulations rerun with the new engine.
 NUMBA_DONE = study.numba_marker()
 
+# An adaptive study's runs are planned round by round (workflow/rules/adaptive.smk): their ids
+# follow the product's pattern, and the list grows as each round's plan appears.
+ADAPTIVE = STUDY.design == "adaptive"
+
 wildcard_constraints:
-    run="|".join(re.escape(r) for r in RUNS),
+    run=r"L[0-9.]+cm_c[0-9.]+_s[0-9]+" if ADAPTIVE else "|".join(re.escape(r) for r in RUNS),
 
 report: "workflow/report/workflow.rst"
 
@@ -58,7 +62,13 @@ RUN_FILES = ["metrics.json", "delta_seg.csv", "spacetime.png", "binary.png", "de
 
 def run_files_if(measure_needs_them):
     """The runs' cs.nc, as input of a summary rule when its oscillation measure reads them."""
-    return expand(f"{R}/runs/{{run}}/cs.nc", run=RUNS) if measure_needs_them else []
+    return run_files("cs.nc") if measure_needs_them else []
+
+
+def run_files(name):
+    """Input function: ``name`` (metrics.json, cs.nc, ...) of every run of the study; an adaptive
+    study's once its last round is planned (adaptive_run_ids waits for each round's plan)."""
+    return lambda wc: expand(f"{R}/runs/{{run}}/{name}", run=adaptive_run_ids() if ADAPTIVE else RUNS)
 
 
 rule all:
@@ -66,7 +76,8 @@ rule all:
     localrule: True
     input:
         SUMMARY,
-        expand(f"{R}/runs/{{run}}/{{name}}", run=RUNS, name=RUN_FILES),
+        [f"{R}/summary/rounds.csv", f"{R}/summary/phase_rounds.png"] if ADAPTIVE else [],
+        [run_files(name) for name in RUN_FILES],
 
 
 # The study line (name, folder, size, expected cost), in the main process only (not in each
@@ -79,6 +90,7 @@ onstart:
     print(study.progress_line(STUDY, workflow.basedir, CORES), flush=True)
 
 
+include: "workflow/rules/adaptive.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/analyze.smk"
 include: "workflow/rules/summary.smk"

@@ -46,7 +46,8 @@ rule simulate:
     # no long run is left to run alone at the end (a dry run lists them in that order).
     input:
         config=f"{R}/runs/{{run}}/config.yaml",
-        numba_cache=ancient(NUMBA_DONE),
+        # the synthetic engine (a stand-in of the workflow's tests) compiles nothing
+        numba_cache=[] if "synthetic_engine" in config else ancient(NUMBA_DONE),
     output:
         f"{R}/runs/{{run}}/cs.nc",
     log:

@@ -4,8 +4,10 @@ MEASURE = STUDY.oscillation_measure
 SUMMARY_PARAMS = dict(
     measure=MEASURE,
     band_convention=STUDY.band_convention,
-    controls=STUDY.controls(),  # run id -> its equal-friction control's run ids
-    run_files={r: f"{R}/runs/{r}/cs.nc" for r in RUNS},
+    # run id -> its equal-friction control's run ids; run id -> its cs.nc (an adaptive study's
+    # runs are known once its rounds are planned: functions, evaluated when the job is made)
+    controls=lambda wc: STUDY.controls(),
+    run_files=lambda wc: {r: f"{R}/runs/{r}/cs.nc" for r in STUDY.ids},
 )
 
 
@@ -13,7 +15,7 @@ rule summarize:
     # One row per run: axis values, seed, grains, revolutions, every metric, wall time, throughput,
     # engine digest (the log warns when runs of different engines are mixed).
     input:
-        expand(f"{R}/runs/{{run}}/metrics.json", run=RUNS),
+        run_files("metrics.json"),
     output:
         report(f"{R}/summary/runs.csv", caption="../report/runs.rst", category="Summary"),
     log:
@@ -32,6 +34,8 @@ rule summary_md:
     params:
         name=STUDY.name,
         cell_axes=[a for a, _ in STUDY.axes] or ["run"],
+        # an adaptive study's rounds and why it stopped, below the table
+        rounds=lambda wc: [str(p) for p in study.round_files(R)] if ADAPTIVE else [],
         **SUMMARY_PARAMS,
     output:
         report(f"{R}/summary/summary.md", caption="../report/summary_md.rst", category="Summary"),

@@ -41,9 +41,9 @@ properties:
       config/sweep.yaml unless it says otherwise.
     type: [string, "null"]
 
-  # -- design 1: the product drum_lengths x contrasts x seeds
+  # -- design 1: the product drum_lengths x contrasts x seeds (an adaptive study's starting grid)
   drum_lengths:
-    description: the drum lengths l of the product design (m)
+    description: the drum lengths l of the product design, or of an adaptive study's starting grid (m)
     $ref: "#/$defs/values"
     items: {type: number, exclusiveMinimum: 0, maximum: 10}
   contrasts:
@@ -51,6 +51,84 @@ properties:
     $ref: "#/$defs/values"
     items: {type: number, exclusiveMinimum: 0, maximum: 10}
   seeds: {$ref: "#/$defs/seeds"}
+
+  # -- design 4: adaptive rounds, starting from the product drum_lengths x contrasts x seeds
+  design:
+    description: >-
+      the design, when it is not named by its keys alone: adaptive (rounds that add seeds and cells
+      near the boundaries, from the starting grid drum_lengths x contrasts x seeds; keys in adaptive:)
+    enum: [adaptive]
+  adaptive:
+    description: the rules, thresholds and budget of an adaptive study (docs/study.md, "Adaptive studies")
+    type: object
+    additionalProperties: false
+    required: [budget]
+    properties:
+      budget:
+        description: >-
+          what the whole study may spend, the starting grid included: runs (a number of runs) or
+          core_hours (the runs' estimated core-hours, bandsim.study.estimate_resources); exactly one
+        type: object
+        additionalProperties: false
+        minProperties: 1
+        maxProperties: 1
+        properties:
+          runs: {type: integer, minimum: 1, maximum: 100000}
+          core_hours: {type: number, exclusiveMinimum: 0, maximum: 1.0e+6}
+      max_rounds:
+        description: rounds after the starting grid (round 0), at most
+        type: integer
+        minimum: 1
+        maximum: 20
+        default: 4
+      call_level:
+        description: >-
+          the study-wide level of an oscillation call (its corrected p at or below it), spent over
+          a cell's looks: its j-th test calls at call_level / 2^j
+        type: number
+        exclusiveMinimum: 0
+        maximum: 0.2
+        default: 0.01
+      undecided_p_upper:
+        description: a cell is undecided while its corrected p lies above its look's call level and at or below this
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.2
+      ratio_threshold:
+        description: >-
+          a cell is also undecided while the 95 % interval of its oscillation ratio contains this
+          ratio (null: that rule is off)
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        maximum: 1000
+        default: null
+      seeds_per_look:
+        description: seeds added to an undecided cell (or one whose band counts differ between seeds) per round
+        type: integer
+        minimum: 1
+        maximum: 4
+        default: 2
+      max_seeds:
+        description: "seeds a cell may reach; a cell at it is not given more (and counts as decided)"
+        type: integer
+        minimum: 1
+        maximum: 64
+        default: 6
+      min_log_contrast_step:
+        description: >-
+          the finest contrast step, ln(c2 / c1) between neighbouring cells: a midpoint is added
+          only between cells at least twice this apart
+        type: number
+        exclusiveMinimum: 0
+        maximum: 5
+        default: 0.1
+      min_length_step:
+        description: "the finest length step (m): a midpoint is added only between lengths at least twice this apart"
+        type: number
+        exclusiveMinimum: 0
+        maximum: 10
+        default: 0.01
 
   # -- design 2: a grid, the product of any axes x seeds
   grid:
@@ -76,6 +154,33 @@ properties:
     minProperties: 1
     propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_.-]*$"}
     additionalProperties: {type: object}  # each checked against the run parameters (generated)
+
+  synthetic_engine:
+    description: >-
+      a stand-in for the engine that tests the workflow: each run file is drawn from this known
+      phase map instead of simulated (bandsim.study.synthetic_engine; docs/study.md)
+    type: object
+    additionalProperties: false
+    properties:
+      c_star:
+        description: "c*(l): [[l_1 (m), c*_1], [l_2 (m), c*_2]], log-linear between; runs below c*(l) oscillate"
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: array, minItems: 2, maxItems: 2, items: {type: number, exclusiveMinimum: 0}}
+      band_steps: {description: "the lengths l* (m) where the band count steps", type: array,
+                   items: {type: number, exclusiveMinimum: 0}}
+      band_counts: {description: "band counts (odd) below, between and above band_steps", type: array,
+                    minItems: 1, items: {type: integer, minimum: 1}}
+      n_small: {description: small beads per run, type: integer, minimum: 100, maximum: 1000000}
+      slice_width: {description: slice width (m), type: number, exclusiveMinimum: 0, maximum: 0.1}
+      revolutions: {description: revolutions recorded, type: number, minimum: 10, maximum: 2000}
+      sample_every_rev: {description: sampling step (rev), type: number, exclusiveMinimum: 0, maximum: 1}
+      amplitude_m: {description: amplitude of the oscillating band's edges (m), type: number, minimum: 0}
+      period_rev: {description: period of the oscillation (rev), type: number, exclusiveMinimum: 0}
+      fade_log_contrast: {description: "the amplitude fades as min(1, ln(c*/c) / this) to 0 at c*", type: number,
+                          minimum: 0}
+      width_jitter: {description: relative spread of the band widths, type: number, minimum: 0, maximum: 0.5}
 
   run:
     description: every run's parameters (bandsim.params.RunConfig keys, SI units); absent -> engine default

@@ -9,12 +9,17 @@
 - progress: how many simulations are done and the time left;
 - engine: the engine's digest and the Numba cache;
 - per_run: the analysis and figures of one run;
-- summary: runs.csv, the phase tables and diagrams, summary.md.
+- summary: runs.csv, the phase tables and diagrams, summary.md;
+- adaptive: an adaptive study's cell table, round plans and rounds table;
+- synthetic_engine: a stand-in for the engine (run files from a known phase map), for tests.
 
 It never imports Snakemake. Units: SI (m, s) unless a name says otherwise (``_cm``, ``_min``,
 ``_mb``, ``_kb``).
 """
 
+from .synthetic_engine import run_synthetic
+from .adaptive import (append_rounds_md, cell_table, plan_line, plan_round, plan_round_file, read_round, round_files, rounds_markdown,
+                       rounds_table, start_round, write_cell_table, write_round, write_rounds)
 from .config import (DEFAULT_STUDY, RESERVED_NAMES, StudyError, compose, default_schema_path, load_study_file,
                      merge, schema, validate_study)
 from .design import (DEFAULT_NAME, DERIVED_AXES, RUNTIME_KEYS, STUDY_CHECKPOINT_EVERY_REV, Run, Study, axis_label,
@@ -35,6 +40,7 @@ __all__ = [
     "engine_source_digest", "engine_warning", "estimate_resources", "expand_runs", "format_number", "job_threads",
     "load_study_file", "log_to", "lpt_wall_seconds", "merge", "numba_marker", "oscillation_table", "phase_axes",
     "progress", "progress_line", "run_id", "run_simulation", "runs_table", "schema", "validate_study",
-    "warm_numba_cache", "write_json", "write_phase_diagrams", "write_run_config", "write_runs_csv",
+    "warm_numba_cache", "append_rounds_md", "run_synthetic", "cell_table", "plan_line", "plan_round", "plan_round_file", "read_round", "round_files",
+    "rounds_markdown", "rounds_table", "start_round", "write_cell_table", "write_round", "write_rounds", "write_json", "write_phase_diagrams", "write_run_config", "write_runs_csv",
     "write_summary_md",
 ]

@@ -6,8 +6,8 @@ parameter tables (bandsim.params, bandsim.study.resources): every range is writt
 
 Layering (docs/study.md, "Partial configurations"): the configuration Snakemake gets with
 ``--configfile``/``--config`` is layered on ``base`` (default config/sweep.yaml; ``base: null`` for
-none). Mappings ``run``, ``resources`` and ``analysis`` merge key by key; any other key replaces
-the base's; and a file that names another design (drum_lengths/contrasts, grid, runs) replaces
+none). Mappings ``run``, ``resources``, ``analysis``, ``adaptive`` and ``synthetic_engine`` merge
+key by key; any other key replaces the base's; and a file that names another design (drum_lengths/contrasts, grid, runs) replaces
 the base's design and seeds whole, so a study of named runs never inherits a product's lists.
 
 The study's name (its folder results/<name>/) is the configuration's own ``name``, else the stem
@@ -31,8 +31,9 @@ from . import resources as _resources
 
 DEFAULT_STUDY = "config/sweep.yaml"
 # the designs a study file can name (bandsim.study.design expands each); seeds go with any
-DESIGNS = {"product": ("drum_lengths", "contrasts"), "grid": ("grid", "phase_axes"), "runs": ("runs",)}
-MERGED_SECTIONS = ("run", "resources", "analysis")
+DESIGNS = {"product": ("drum_lengths", "contrasts"), "grid": ("grid", "phase_axes"), "runs": ("runs",),
+           "adaptive": ("design", "adaptive")}  # adaptive: the product's keys are its starting grid
+MERGED_SECTIONS = ("run", "resources", "analysis", "adaptive", "synthetic_engine")
 RUN_EXTRA_KEYS = ("analysis_window", "control")  # allowed in a named run besides the run parameters
 # folders of results/ that other tools write: no study may take their name
 RESERVED_NAMES = {
@@ -180,6 +181,10 @@ def _describe(error) -> str:
     text = f"{_json_path(error)}: {error.message}"
     if error.validator == "additionalProperties" and isinstance(error.schema.get("properties"), dict):
         text += " (allowed keys: " + ", ".join(error.schema["properties"]) + ")"
+    if error.validator in ("minProperties", "maxProperties") and isinstance(error.schema.get("properties"), dict):
+        lo, hi = error.schema.get("minProperties", 0), error.schema.get("maxProperties")
+        count = f"exactly {lo}" if lo == hi else (f"{lo} to {hi}" if hi is not None else f"at least {lo}")
+        text += f" (allowed: {count} of " + ", ".join(error.schema["properties"]) + ")"
     return text
 
 

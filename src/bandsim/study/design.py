@@ -120,15 +120,22 @@ def _clean(x: float) -> float:
 def design_kind(study: dict) -> str:
     """'product', 'grid' or 'runs'; StudyError unless the file names exactly one."""
     kinds = [k for k, keys in DESIGNS.items() if any(key in study for key in keys)]
+    if "adaptive" in kinds:
+        for key in ("design", "adaptive"):
+            if key not in study:
+                raise StudyError(f"invalid study config: {key} is missing: an adaptive study names design: "
+                                 "adaptive and its rules in adaptive: (docs/study.md)")
+        kinds = [k for k in kinds if k != "product"]
     if len(kinds) != 1:
         found = ", ".join(sorted(k for keys in DESIGNS.values() for k in keys if k in study)) or "none"
         raise StudyError("invalid study config: a study names one design: drum_lengths + contrasts + seeds, "
                          f"or grid (+ phase_axes) + seeds, or runs (+ seeds); found: {found}")
     kind = kinds[0]
-    if kind == "product":
+    if kind in ("product", "adaptive"):
         missing = [k for k in ("drum_lengths", "contrasts", "seeds") if k not in study]
         if missing:
-            raise StudyError(f"invalid study config: {missing[0]} is missing: the product design needs "
+            what = "the product design needs" if kind == "product" else "an adaptive study's starting grid is"
+            raise StudyError(f"invalid study config: {missing[0]} is missing: {what} "
                              "drum_lengths, contrasts and seeds")
     if kind == "grid" and "seeds" not in study:
         raise StudyError("invalid study config: seeds is missing: a grid design needs seeds")
@@ -138,7 +145,7 @@ def design_kind(study: dict) -> str:
 def design_axes(study: dict) -> list[tuple[str, list]]:
     """The axes of a product or grid design, in order: [(name, values)] (seeds not included)."""
     kind = design_kind(study)
-    if kind == "product":
+    if kind in ("product", "adaptive"):
         return [("drum_length", list(study["drum_lengths"])), ("contrast", list(study["contrasts"]))]
     if kind == "runs":
         return []
@@ -162,7 +169,7 @@ def design_axes(study: dict) -> list[tuple[str, list]]:
 def phase_axes(study: dict) -> tuple[str, str] | None:
     """The two axes of the phase diagrams, or None (named runs, or a grid of one axis)."""
     kind = design_kind(study)
-    if kind == "product":
+    if kind in ("product", "adaptive"):
         return ("drum_length", "contrast")
     if kind == "runs":
         return None
@@ -222,15 +229,10 @@ def expand_runs(study: dict) -> dict[str, Run]:
     axes = design_axes(study)
     _check_run_section(section, kind, axes)
     points = []  # (id, run keys, axes dict, analysis window, control)
-    if kind in ("product", "grid"):
+    if kind in ("product", "grid", "adaptive"):
         names = [a for a, _ in axes]
         for combo in itertools.product(*[v for _, v in axes], study["seeds"]):
-            keys, values, seed = dict(section), dict(zip(names, combo[:-1])), int(combo[-1])
-            for axis, value in values.items():
-                _apply_axis(keys, axis, value)
-            keys["seed"] = seed
-            rid = "_".join([axis_label(a, v) for a, v in values.items()] + [f"s{seed}"])
-            points.append((rid, keys, {**values, "seed": seed}, window, None))
+            points.append(_axes_point(section, dict(zip(names, combo[:-1])), int(combo[-1]), window))
     else:
         named = study["runs"]
         for name, own in named.items():
@@ -250,6 +252,28 @@ def expand_runs(study: dict) -> dict[str, Run]:
                 keys = {**section, **own}
                 points.append((name, keys, {"run": name, "seed": int(keys.get("seed", RunConfig().seed))},
                                own_window, control))
+    return _make_runs(points)
+
+
+def _axes_point(section: dict, values: dict, seed: int, window) -> tuple:
+    """(id, run keys, axes dict, analysis window, control) of one point of a product or grid."""
+    keys = dict(section)
+    for axis, value in values.items():
+        _apply_axis(keys, axis, value)
+    keys["seed"] = seed
+    rid = "_".join([axis_label(a, v) for a, v in values.items()] + [f"s{seed}"])
+    return rid, keys, {**values, "seed": seed}, window, None
+
+
+def axes_run(study: dict, values: dict, seed: int) -> Run:
+    """The run of a product-like study at axis ``values`` (e.g. {drum_length, contrast}) and
+    ``seed``, whether or not its design lists it (an adaptive round's runs); validated."""
+    section = dict(study.get("run") or {})
+    window = (study.get("analysis") or {}).get("window")
+    return next(iter(_make_runs([_axes_point(section, dict(values), int(seed), window)]).values()))
+
+
+def _make_runs(points) -> dict[str, Run]:
     runs: dict[str, Run] = {}
     for rid, keys, values, win, control in points:
         if rid in runs:
@@ -297,12 +321,18 @@ class Study:
         self.design = design_kind(study)
         self.axes = design_axes(study)
         self.phase_axes = phase_axes(study)
-        self.runs = expand_runs(study)
+        self._runs = expand_runs(study)  # an adaptive study's starting grid (round 0)
+        self._added: tuple = ((), {})  # adaptive: (round files' stamps, their runs)
         self.resources = {**RESOURCE_DEFAULTS, **(study.get("resources") or {})}
         analysis = study.get("analysis") or {}
         self.oscillation_measure = analysis.get("oscillation_measure", "strength")
         self.band_convention = analysis.get("band_convention", "paper")
         self._estimates = {}
+        if self.design == "adaptive":  # the budget and rules, before any job starts
+            from .adaptive import check_settings, run_cost
+
+            cost, _ = run_cost(self)
+            check_settings(study, sum(cost(r.drum_length, r.contrast, r.seed) for r in self._runs.values()))
 
     @classmethod
     def from_config(cls, overlay: dict, root=".", schema_path=None, default_base="config/sweep.yaml",
@@ -330,6 +360,27 @@ class Study:
     def results(self) -> str:
         """The study's folder, ``results/<name>`` (relative to the workflow folder)."""
         return f"{RESULTS_ROOT}/{self.name}"
+
+    @property
+    def runs(self) -> dict[str, Run]:
+        """run id -> Run: the design's runs; for an adaptive study, the starting grid and the runs
+        of every round file present (results/<name>/rounds/round_<k>.yaml, k >= 1: read again
+        whenever one changes, so a round planned during the workflow is seen at once)."""
+        if self.design != "adaptive":
+            return self._runs
+        from .adaptive import round_files, read_round
+
+        files = round_files(self.results)
+        stamps = tuple((str(p), p.stat().st_mtime_ns, p.stat().st_size) for p in files)
+        if stamps != self._added[0]:
+            added = {}
+            for path in files:
+                for entry in read_round(path)["runs"]:
+                    run = axes_run(self.spec, {"drum_length": entry["drum_length"], "contrast": entry["contrast"]},
+                                   entry["seed"])
+                    added.setdefault(run.id, run)
+            self._added = (stamps, added)
+        return {**self._runs, **{k: v for k, v in self._added[1].items() if k not in self._runs}}
 
     @property
     def ids(self) -> list[str]:
@@ -423,5 +474,11 @@ class Study:
     def describe(self, cores: int | None = None) -> str:
         """One line for the start of a workflow: name, size, cost and where the study came from."""
         source = ("layered on " + ", ".join(str(p) for p in self.layers)) if self.layers else "no base file"
-        return (f"bandsim study {self.name!r} into {self.results}/ ({self.design} design, {source}): "
+        line = (f"bandsim study {self.name!r} into {self.results}/ ({self.design} design, {source}): "
                 f"{self.cost_line(cores or 1)} (estimate)")
+        if self.design == "adaptive":
+            a = self.spec["adaptive"]
+            (unit, value), = a["budget"].items()
+            line += (f"; the runs planned so far (round 0: the starting grid of {len(self._runs)} runs), of a budget "
+                     f"of {value:g} {unit.replace('_', '-')} over at most {a['max_rounds']} more rounds")
+        return line
