@@ -146,6 +146,36 @@ def test_study_files_for_the_long_runs_dry_run(tmp_path):
     assert not (root / "results").exists()
 
 
+def test_adaptive_study_dry_run_lists_round_0_with_its_cost(tmp_path):
+    """config/adaptive.yaml: a dry run lists the starting grid's simulations with their runtime and
+    mem_mb, the first plan, and the study line its cost and budget; through the SLURM profile too.
+    A bad adaptive key is refused before any job."""
+    root = copy_workflow(tmp_path / "wf")
+    st = study.Study.from_file(root / "config" / "adaptive.yaml")
+    bad = yaml.safe_load((root / "config" / "adaptive.yaml").read_text())
+    bad["adaptive"]["max_rounds"] = 0
+    write_yaml(bad, root / "config" / "bad_adaptive.yaml")
+    res = run_all({"local": ["-n", "--cores", "2", "--configfile", "config/adaptive.yaml"],
+                   "slurm": ["-n", "--profile", "profiles/slurm", "--configfile", "config/adaptive.yaml"],
+                   "bad": ["-n", "--configfile", "config/bad_adaptive.yaml"]}, root)
+    for name in ("local", "slurm"):
+        rc, out = res[name]
+        assert rc == 0, (name, out[-4000:])
+        assert jobs_of(out, "simulate") == set(st.ids) and len(st.ids) == 16
+        counts = job_counts(out)
+        assert counts["plan_round"] == counts["round_summary"] == counts["round_start"] == 1
+        assert f"{st.total_cost()['core_seconds'] / 3600:.3g} core-hours" in out
+        assert "of a budget of 6 core-hours over at most 4 more rounds" in out
+        for rid in st.ids:
+            block = next(b for b in re.split(r"\n(?=\[.*\d{4}\]\n)", out)
+                         if re.search(r"^(local)?rule simulate:", b, flags=re.M) and f"wildcards: run={rid}\n" in b)
+            assert f"runtime={st.estimate(rid)['runtime_min']}" in block
+    rc, out = res["bad"]
+    assert rc != 0 and "adaptive.max_rounds: 0 is less than the minimum of 1" in out
+    assert "Job stats" not in out
+    assert not (root / "results").exists()
+
+
 # ---- 2. bad study files ----------------------------------------------------------------------------
 def _set(key, value):
     return lambda c: c.__setitem__(key, value)

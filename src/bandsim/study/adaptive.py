@@ -617,7 +617,7 @@ def band_boundaries(table) -> list[tuple[float, float, float, int, int]]:
     return out
 
 
-def plot_rounds(table, rounds, path, title: str = "") -> None:
+def plot_rounds(table, rounds, path, title: str = "", reference=None) -> None:
     """Two panels over drum length (cm) x contrast (log): the oscillation calls (filled: called;
     open: not; grey square: control) with the boundary between called and uncalled cells, and
     the band counts with the boundaries between counts; each cell labelled with the round that
@@ -656,6 +656,11 @@ def plot_rounds(table, rounds, path, title: str = "") -> None:
         ls = sorted(bound)
         ax_o.plot([100 * l for l in ls], [math.sqrt(bound[l][0] * bound[l][1]) for l in ls], "k--", lw=1,
                   label="boundary (geometric midpoint)")
+    if reference:
+        ls, cs = reference["c_star"]
+        ax_o.plot(100 * np.asarray(ls), cs, color="0.5", lw=2, alpha=0.5, label="c*(l) of the map")
+        for l_star in reference.get("l_star", []):
+            ax_b.axvline(100 * l_star, color="0.5", lw=2, alpha=0.5)
     ax_o.set_title("oscillation calls (label: round added)", fontsize=9)
     ax_o.legend(fontsize=7, loc="best")
     sc = ax_b.scatter(x, y, c=table["n_bands_mode"].to_numpy(float), cmap="viridis", s=40)
@@ -663,7 +668,8 @@ def plot_rounds(table, rounds, path, title: str = "") -> None:
     for contrast, l1, l2, _, _ in band_boundaries(table):
         xm = 50 * (l1 + l2)
         ax_b.plot([xm, xm], [contrast / 1.12, contrast * 1.12], "k-", lw=1.5)
-    ax_b.set_title("band counts and the boundaries between counts (bars)", fontsize=9)
+    ax_b.set_title("band counts and the boundaries between counts (bars)"
+                   + ("; grey: l* of the map" if reference else ""), fontsize=9)
     if title:
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()
