@@ -350,9 +350,9 @@ def test_phase_oscillation_table():
 
 
 def test_phase_bands_table():
-    table = phase_bands(_runs_table()).set_index(["drum_length", "contrast"])
+    table = phase_bands(_runs_table(), convention="full").set_index(["drum_length", "contrast"])
     row = table.loc[(0.8, 1.0)]
-    assert (row["n_s_bands_min"], row["n_s_bands_median"], row["n_s_bands_max"]) == (3, 3.5, 4)
+    assert (row["n_s_bands_min"], row["n_s_bands_mode"], row["n_s_bands_max"]) == (3, 3, 4)  # a tie: the smaller
     assert (row["n_l_bands_min"], row["n_l_bands_max"], row["n_seeds"]) == (1, 2, 4)
 
 
@@ -382,7 +382,7 @@ SWEEP_AXES = ("mu_cap", "fill_fraction")
 def test_phase_tables_over_other_axes():
     df = _sweep_table()
     osc = phase_oscillation(df, axes=SWEEP_AXES)
-    assert list(osc.columns[:2]) == list(SWEEP_AXES) and list(osc.columns[2:]) == [
+    assert list(osc.columns[:2]) == list(SWEEP_AXES) and list(osc.columns[2:7]) == [
         "n_seeds", "n_runs", "n_oscillating", "fraction_oscillating", "median_period_rotations"]
     assert list(zip(osc["mu_cap"], osc["fill_fraction"])) == [(0.1, 0.2), (0.1, 0.35), (1.0, 0.2)]
     cell = osc.set_index(list(SWEEP_AXES))
@@ -390,13 +390,13 @@ def test_phase_tables_over_other_axes():
     assert cell.loc[(0.1, 0.2), "fraction_oscillating"] == pytest.approx(2 / 3)
     assert cell.loc[(0.1, 0.2), "median_period_rotations"] == pytest.approx(7.0)
     assert np.isnan(cell.loc[(0.1, 0.35), "median_period_rotations"])  # a period without oscillation is ignored
-    bands = phase_bands(df, axes=SWEEP_AXES).set_index(list(SWEEP_AXES))
+    bands = phase_bands(df, convention="full", axes=SWEEP_AXES).set_index(list(SWEEP_AXES))
     assert list(bands.columns[:2]) == ["n_seeds", "n_runs"]
     row = bands.loc[(0.1, 0.2)]
-    assert (row["n_s_bands_min"], row["n_s_bands_median"], row["n_s_bands_max"]) == (2, 3, 4)
-    assert (row["n_l_bands_median"], bands.loc[(1.0, 0.2), "n_l_bands_median"]) == (2, 1.5)
+    assert (row["n_s_bands_min"], row["n_s_bands_mode"], row["n_s_bands_max"]) == (2, 2, 4)
+    assert (row["n_l_bands_mode"], bands.loc[(1.0, 0.2), "n_l_bands_mode"]) == (2, 1)
     # the default axes still give one cell here: every run has the same length and contrast
-    assert len(phase_oscillation(df)) == 1 and list(phase_bands(df).columns[:2]) == ["drum_length", "contrast"]
+    assert len(phase_oscillation(df)) == 1 and list(phase_bands(df, "full").columns[:2]) == ["drum_length", "contrast"]
     # axes in the other order: the same cells, the first axis first
     swapped = phase_oscillation(df, axes=SWEEP_AXES[::-1])
     assert list(swapped.columns[:2]) == list(SWEEP_AXES[::-1]) and len(swapped) == 3
@@ -590,9 +590,9 @@ def test_paper_convention_leaves_out_wall_s_bands():
 def test_phase_bands_in_either_convention():
     df = pd.DataFrame(dict(drum_length=[0.4] * 2, contrast=[0.5] * 2, seed=[1, 2], n_s_bands=[3, 4],
                            n_l_bands=[2, 3], n_s_bands_paper=[1, 2], n_l_bands_paper=[2, 3]))
-    full, paper = phase_bands(df), phase_bands(df, convention="paper")
-    assert full["n_s_bands_median"].iloc[0] == 3.5 and full.attrs["convention"] == "full"
-    assert paper["n_s_bands_median"].iloc[0] == 1.5 and paper.attrs["convention"] == "paper"
+    full, paper = phase_bands(df, convention="full"), phase_bands(df)  # the paper's convention by default
+    assert full["n_s_bands_by_seed"].iloc[0] == "s1:3, s2:4" and full.attrs["convention"] == "full"
+    assert paper["n_s_bands_by_seed"].iloc[0] == "s1:1, s2:2" and paper.attrs["convention"] == "paper"
     assert "convention" not in full.columns  # phase_bands.csv keeps its columns
 
 

@@ -249,8 +249,9 @@ def test_cli_analyze_reports_the_measure(tmp_path, capsys):
 
 
 def test_cli_analyze_with_a_control_reports_the_comparative_test(tmp_path, capsys):
-    """`bandsim analyze RUN --control CONTROL`: an oscillating field against still bands is
-    significant at periods of 2-5 rev; still bands against other still bands are not."""
+    """`bandsim analyze RUN --control CONTROL --json`: the key "comparative" holds each component
+    and the combined call, each with "significant"; an L-band moving by 4 mm against still bands
+    is called (by its position), still bands against other still bands are not."""
     import json
 
     moving, still, other = (tmp_path / f"{n}.nc" for n in ("moving", "still", "other"))
@@ -259,9 +260,11 @@ def test_cli_analyze_with_a_control_reports_the_comparative_test(tmp_path, capsy
     syn.still_bands(n_bands=5, n_rev=40.0, seed=2).to_netcdf(other)
     assert cli.main(["analyze", str(moving), "--control", str(still), "--from", "5", "--to", "40", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)["comparative"]
-    assert res["window_rev"] == [5.0, 40.0]
-    assert res["periods_2_5_rev"]["significant"] and res["periods_2_5_rev"]["ratio"] > res["periods_2_5_rev"]["threshold"]
-    assert cli.main(["analyze", str(other), "--control", str(still), "--from", "5", "--to", "40", "--json"]) == 0
+    assert res["windows_rev"] == [[5.0, 40.0], [5.0, 40.0]] and res["periods_rev"] == [2.0, 5.0]
+    assert set(res) >= {"halves", "position", "width", "combined"}
+    assert all(isinstance(res[k]["significant"], bool) for k in ("halves", "position", "width", "combined"))
+    assert res["combined"]["significant"] and res["position"]["significant"] and res["position"]["ratio"] > 10
+    assert cli.main(["analyze", str(other), "--control", str(still), "--json"]) == 0
     res = json.loads(capsys.readouterr().out)["comparative"]
-    assert not res["periods_2_5_rev"]["significant"] and not res["periods_2_10_rev"]["significant"]
+    assert not res["combined"]["significant"] and res["combined"]["p_value"] > 0.01
     assert cli.main(["analyze", str(moving), "--control", str(tmp_path / "missing.nc")]) == 2

@@ -257,4 +257,8 @@ def test_phase_plots_show_whole_bands_per_seed_and_mark_the_threshold(runs_table
     # at contrast 0.5 seeds 0 and 1 oscillate (20 / 16), seed 2 does not: median above 1 in 3 cells
     assert len(outlined) == 3
     labels = [t.get_text() for t in heat.texts]
-    assert sum("above threshold" in t for t in labels) == 3 and any("median 0.75" in t for t in labels)  # a near miss shows
+    assert sum(t.endswith("\ncalled") for t in labels) == 3 and any("median 0.75" in t for t in labels)  # a near miss shows
+    # the boundary between called and uncalled cells: dashed segments, none on the grid's rim
+    # (the three called cells form the row at contrast 0.5, so only its top edge is a boundary)
+    dashed = [ln for ln in heat.lines if ln.get_linestyle() == "--"]
+    assert len(dashed) == 3 and all(np.allclose(ln.get_ydata(), [0.5, 0.5]) for ln in dashed)

@@ -607,33 +607,35 @@ def test_oscillation_measure_over_threshold_shows_a_near_miss():
         study.oscillation_table(_runs_frame(), measure="peak")
 
 
-def test_comparative_measure_is_a_named_choice(monkeypatch, tmp_path):
-    from bandsim import analysis
+def test_comparative_seeds_measure_is_a_named_choice(monkeypatch, tmp_path):
+    """The older per-cell two-seed test stays as the measure "comparative_seeds": one comparison
+    per contrast cell, its cell's runs against its control's, ratio over its threshold."""
+    from bandsim.analysis import comparative, metrics
 
     df = _runs_frame()
     controls = study.Study(product(drum_lengths=[0.2, 0.4])).controls()
     files = {r: tmp_path / f"{r}.nc" for r in df["run_id"]}
-    monkeypatch.delattr(analysis, "comparative_oscillation", raising=False)
-    with pytest.raises(study.StudyError, match="comparative_oscillation"):
-        study.oscillation_table(df, measure="comparative", controls=controls, run_files=files)
     calls = []
 
     def compare(contrast_runs, control_runs):
         calls.append((contrast_runs, control_runs))
         return dict(ratio=30.0, threshold=10.0, significant=True, ci_low=20.0, ci_high=45.0, p_value=0.004)
 
-    monkeypatch.setattr(analysis, "comparative_oscillation", compare, raising=False)
-    monkeypatch.setattr(analysis, "open_run", lambda path: str(path))
-    table = study.oscillation_table(df, measure="comparative", controls=controls, run_files=files)
+    monkeypatch.setattr(comparative, "comparative_oscillation", compare)
+    monkeypatch.setattr(metrics, "open_run", lambda path: str(path))
+    table = study.oscillation_table(df, measure="comparative_seeds", controls=controls, run_files=files)
     cell = table.set_index(["drum_length", "contrast"]).loc[(0.2, 0.5)]
     assert cell["over_threshold"] == 3.0 and (cell["over_threshold_low"], cell["over_threshold_high"]) == (2.0, 4.5)
-    assert cell["above_threshold"] and cell["p_value"] == 0.004 and cell["measure"] == "comparative"
+    assert cell["above_threshold"] and cell["called"] and cell["p_value"] == 0.004
+    assert cell["measure"] == "comparative_seeds" and cell["ratio"] == 30.0
     assert calls[0] == ([str(files["L20cm_c0.50_s1"]), str(files["L20cm_c0.50_s2"])],
                         [str(files["L20cm_c1.00_s1"]), str(files["L20cm_c1.00_s2"])])
     control = table.set_index(["drum_length", "contrast"]).loc[(0.2, 1.0)]
     assert np.isnan(control["over_threshold"]) and not control["above_threshold"]  # no control of its own
     assert control["is_control"] and not cell["is_control"]
     assert len(calls) == 2  # one comparison per contrast cell
+    with pytest.raises(ValueError, match="run_files lacks the runs"):
+        study.oscillation_table(df, measure="comparative_seeds", controls=controls, run_files={})
 
 
 def test_summary_md_has_one_row_per_cell(tmp_path):

@@ -143,21 +143,20 @@ def cmd_analyze(args) -> int:
 
 
 def _comparative(run, controls, window) -> dict:
-    """The paper's comparison of ``run`` with its equal-friction control runs: the spectral ratio at
-    periods of 2-5 and 2-10 rev over their common window before merging (or ``window``)."""
-    from .analysis import comparative_oscillation, open_run
-    from .analysis.comparative import common_window
+    """The comparative oscillation test of ``run`` against its equal-friction control runs
+    (``bandsim.analysis.comparative_test``): the halves, the band positions and the band widths
+    at periods of 2-5 rev, each run over its own window before merging (or ``window`` for all),
+    each component's call and the combined call (Holm over the components), 1 %."""
+    from .analysis import open_run
+    from .analysis.comparative import COMPONENTS, comparative_test
 
-    contrast, control = [open_run(run)], [open_run(c) for c in controls]
-    if window is None or None in window:
-        own = common_window(contrast + control)
-        window = own if window is None else tuple(own[i] if w is None else w for i, w in enumerate(window))
-    out = {"window_rev": [float(w) for w in window]}
-    for periods in ((2.0, 5.0), (2.0, 10.0)):
-        res = comparative_oscillation(contrast, control, window, periods)
-        out[f"periods_{periods[0]:g}_{periods[1]:g}_rev"] = {
-            k: (res[k].item() if hasattr(res[k], "item") else res[k])
-            for k in ("ratio", "ci_low", "ci_high", "p_value", "threshold", "significant", "method")}
+    runs = [open_run(run)] + [open_run(c) for c in controls]
+    windows = None if window is None else [window] * len(runs)
+    res = comparative_test(runs[:1], runs[1:], windows=windows)
+    out = {c: {k: res[c].get(k) for k in ("ratio", "ci_low", "ci_high", "p_value", "p_holm", "significant",
+                                            "tau2")} for c in COMPONENTS}
+    out["combined"] = res["combined"]
+    out.update(periods_rev=res["periods_rev"], windows_rev=res["windows_rev"], level=0.01)
     return out
 
 
@@ -267,7 +266,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "too the last band-count window before the first merging)")
     a.add_argument("--control", nargs="+", metavar="RUN", default=None,
                    help="equal-friction control run file(s) of the same drum: adds the comparative "
-                        "oscillation test (the run's c_s(z, t) spectrum over the controls', docs/analysis.md)")
+                        "oscillation test (the run's halves, band positions and band widths against the "
+                        "controls', docs/analysis.md)")
     a.add_argument("--json", action="store_true", help="print JSON")
     a.set_defaults(func=cmd_analyze)
 

@@ -267,15 +267,27 @@ def _over(axes) -> str:
 OVER_THRESHOLD_CMAP = LinearSegmentedColormap.from_list("over_threshold", [LARGE_COLOUR, "white", "#c0392b"])
 
 
+def _called(row) -> bool:
+    called = row.get("called")
+    if called is None or (isinstance(called, float) and not np.isfinite(called)):
+        called = row.get("above_threshold")
+    return bool(called) if called is not None and not (isinstance(called, float) and np.isnan(called)) else False
+
+
 def plot_phase_oscillation(table, path, title: str | None = None, axes=("drum_length", "contrast")) -> Path:
     """Heat map of an oscillation measure over its threshold (``over_threshold``: 1 = the
-    threshold; bandsim.study.oscillation_table) over the two ``axes`` (x, y; default drum length x
-    contrast, each labelled with its name and unit). White at 1, blue below, red above, so a
-    near miss shows; cells at or above the threshold (``above_threshold``) are outlined. Each
-    cell is annotated with its value (its interval, where the measure has one), each seed's value
-    (where the measure is per run), the median period of the runs the detector calls
-    oscillating and the number of seeds."""
+    threshold; bandsim.analysis.phase_oscillation) over the two ``axes`` (x, y; default drum
+    length x contrast, each labelled with its name and unit). White at 1, blue below, red above,
+    so a near miss shows. Called cells (``called``, else ``above_threshold``) are outlined and
+    marked "called", and a thick dashed line runs between called and uncalled cells (the
+    boundary of the oscillating region). Each cell is annotated with its value (its interval,
+    where the measure has one), for the comparative measures the ratio with its interval, its
+    component and p_adjusted, each seed's value (where the measure is per run), the median
+    period of the runs the detector calls oscillating and the number of seeds."""
     axes = _phase_axes(table, axes)
+
+    def num(v):
+        return v is not None and isinstance(v, (int, float, np.floating)) and np.isfinite(v)
 
     def label(row):
         value = row.over_threshold
@@ -285,14 +297,20 @@ def plot_phase_oscillation(table, path, title: str | None = None, axes=("drum_le
         if per_run and np.isfinite(value):
             text = f"median {text}"
         low, high = getattr(row, "over_threshold_low", None), getattr(row, "over_threshold_high", None)
-        if low is not None and high is not None and np.isfinite(low) and np.isfinite(high):
+        if num(low) and num(high):
             text += f" [{low:.2f}, {high:.2f}]"
+        ratio, p_adj = getattr(row, "ratio", None), getattr(row, "p_adjusted", None)
+        if num(ratio) and num(p_adj):
+            component = getattr(row, "component", None)
+            text += f"\nratio {ratio:.2g} [{row.ci_low:.2g}, {row.ci_high:.2g}]"
+            text += f" ({component})" if isinstance(component, str) else ""
+            text += f"\np_adj = {p_adj:.2g}"
         if per_run:
             text += "\n" + by_seed.replace(":", " ").replace(", ", " | ")
         period = row.median_period_rotations
         if np.isfinite(period):
             text += f"\nT = {period:.3g} rev"
-        return text + f"\nn = {row.n_seeds}" + ("\nabove threshold" if bool(row.above_threshold) else "")
+        return text + f"\nn = {row.n_seeds}" + ("\ncalled" if _called(vars(row)) else "")
 
     values = np.asarray(table["over_threshold"], dtype=float)
     top = max(2.0, float(np.nanmax(values)) * 1.05) if np.isfinite(values).any() else 2.0
@@ -301,20 +319,32 @@ def plot_phase_oscillation(table, path, title: str | None = None, axes=("drum_le
     ax = fig.add_subplot()
     _, cbar = _heatmap(ax, fig, table, "over_threshold",
                        "measure / its threshold (dimensionless; line: 1, the threshold)",
-                       cmap=OVER_THRESHOLD_CMAP, annotate=label, axes=axes, fontsize=7.5, norm=norm)
+                       cmap=OVER_THRESHOLD_CMAP, annotate=label, axes=axes, fontsize=7.0, norm=norm)
     cbar.ax.axhline(1.0, color="k", lw=1.5)
     _, xs, ys = _grid(table, "over_threshold", axes)
-    above = {(r[axes[0]], r[axes[1]]) for r in table.to_dict("records") if bool(r["above_threshold"])}
-    for i, yv in enumerate(ys):
-        for j, xv in enumerate(xs):
-            if (xv, yv) in above:
-                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="k", lw=3))
-    ax.set_title(title or f"oscillation over its threshold{_over(axes)} (outlined: at or above it)", fontsize=9)
+    called = {(r[axes[0]], r[axes[1]]) for r in table.to_dict("records") if _called(r)}
+    inside = np.array([[(xv, yv) in called for xv in xs] for yv in ys], dtype=bool)
+    for i, j in zip(*np.nonzero(inside)):
+        ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="k", lw=3))
+    # the boundary: every edge between a called cell and an uncalled one (not the grid's rim)
+    padded = np.pad(inside, 1, constant_values=True)
+    for i in range(ys.size):
+        for j in range(xs.size):
+            if not inside[i, j]:
+                continue
+            for di, dj, seg in ((0, 1, ((j + 0.5, j + 0.5), (i - 0.5, i + 0.5))), (0, -1, ((j - 0.5, j - 0.5), (i - 0.5, i + 0.5))),
+                                (1, 0, ((j - 0.5, j + 0.5), (i + 0.5, i + 0.5))), (-1, 0, ((j - 0.5, j + 0.5), (i - 0.5, i - 0.5)))):
+                if not padded[i + 1 + di, j + 1 + dj]:
+                    ax.plot(*seg, color="#f1c40f", lw=4, ls="--", solid_capstyle="butt", zorder=5)
+    ax.set_xlim(-0.5, xs.size - 0.5)
+    ax.set_ylim(-0.5, ys.size - 0.5)
+    ax.set_title(title or f"oscillation over its threshold{_over(axes)} (outlined: called; dashed: the boundary of "
+                 "the called cells)", fontsize=9)
     return _save(fig, path)
 
 
 def _seed_counts(text) -> list[tuple[str, float]]:
-    """[(seed label, count)] from a ``s1:3, s2:2`` cell of bandsim.study.band_count_table ('-': NaN)."""
+    """[(seed label, count)] from a ``s1:3, s2:2`` cell of bandsim.analysis.phase_bands ('-': NaN)."""
     out = []
     for part in str(text).split(","):
         if ":" in part:
@@ -327,7 +357,7 @@ def plot_phase_bands(table, path, title: str | None = None, axes=("drum_length",
     """Band counts as integers over the two ``axes`` (x, y; default drum length x contrast): one
     panel for the L-bands and one for the S-bands; each cell is split into one column per seed,
     coloured by that seed's count on a scale of whole bands and labelled with it (from
-    ``n_l_bands_by_seed`` / ``n_s_bands_by_seed`` of bandsim.study.band_count_table). The title
+    ``n_l_bands_by_seed`` / ``n_s_bands_by_seed`` of bandsim.analysis.phase_bands). The title
     says which counting convention the table holds (``table.attrs["convention"]``)."""
     axes = _phase_axes(table, axes)
     x, y = axes

@@ -489,6 +489,58 @@ def oscillating_field(rng, size: Size, amplitude_m: float, period_rev: float, ki
     return size_counts(rng, size, bounds_t, s_first, noise=noise), rot
 
 
+# The motions the comparative test must see (bandsim.analysis.comparative_test), each of the
+# interior bands of one kind, neighbours of that kind out of phase: "translation" moves the
+# L-bands' centres at constant width (claim 5c), "breathing" the S-bands' widths at fixed centres,
+# "width" the L-bands' widths at fixed centres.
+BAND_MOTIONS = {
+    "translation": ("L", "centre"),
+    "breathing": ("S", "width"),
+    "width": ("L", "width"),
+}
+
+
+def edge_jitter(rng, n_time: int, n_edges: int, rms_m: float, tau_rev: float = 1.0, step: float = 0.1):
+    """(n_time, n_edges) independent AR(1) displacements (m) of rms ``rms_m``, correlated over
+    ``tau_rev``: the broadband wandering of a real run's band edges (started stationary)."""
+    phi = float(np.exp(-step / tau_rev))
+    x = np.empty((n_time, n_edges))
+    x[0] = rng.standard_normal(n_edges)
+    innov = np.sqrt(1.0 - phi**2) * rng.standard_normal((n_time, n_edges))
+    for t in range(1, n_time):
+        x[t] = phi * x[t - 1] + innov[t]
+    return rms_m * x
+
+
+def moving_bands(rng, size: Size, motion: str | None, rms_m: float = 0.0, period_rev: float = 3.5,
+                 quality: float = 3.0, n_bands: int = 7, jitter_m: float = 0.0, jitter_tau_rev: float = 1.0,
+                 noise: str = "poisson"):
+    """(cs, rotation) of ``n_bands`` equal pure bands, S first (7: three L-bands between four
+    S-bands), whose interior bands of one kind move as ``BAND_MOTIONS[motion]`` says: each edge
+    displaced by a narrow-band process (``edge_motion``, an AR(2) resonator of period
+    ``period_rev`` and quality ``quality``) of rms ``rms_m`` (m), one independent draw per band
+    with alternate signs (neighbours of the kind out of phase). ``motion`` None: bands at rest.
+    ``jitter_m``: every inner edge also wanders independently (``edge_jitter``, rms in m)."""
+    rot = size.rotation
+    bounds = np.linspace(0.0, size.drum_length, n_bands + 1)
+    bounds_t = np.tile(bounds, (rot.size, 1))
+    if motion is not None and motion not in BAND_MOTIONS:
+        raise ValueError(f"motion = {motion!r}; allowed: {', '.join(BAND_MOTIONS)} or None")
+    if not (rms_m >= 0 and jitter_m >= 0):
+        raise ValueError(f"rms_m = {rms_m!r}, jitter_m = {jitter_m!r}; allowed: >= 0 (m)")
+    if jitter_m > 0:
+        bounds_t[:, 1:-1] += edge_jitter(rng, rot.size, n_bands - 1, jitter_m, jitter_tau_rev, size.step)
+    if motion is not None:
+        species, what = BAND_MOTIONS[motion]
+        for j, b in enumerate(interior_bands(bounds, True, species)):
+            d = (-1) ** j * edge_motion(rng, rot, period_rev, np.sqrt(2.0) * rms_m, quality)
+            bounds_t[:, b] += -d if what == "width" else d
+            bounds_t[:, b + 1] += d
+    inner = np.clip(bounds_t[:, 1:-1], 0.0, size.drum_length)
+    bounds_t[:, 1:-1] = np.sort(inner, axis=1)  # edges never cross (a band shrinks to nothing)
+    return size_counts(rng, size, bounds_t, True, noise=noise), rot
+
+
 def field_dataset(cs, size: Size, **kw) -> xr.Dataset:
     """A run Dataset (``make_dataset``) of a field drawn at ``size``."""
     return make_dataset(cs, rotation=size.rotation, drum_length=size.drum_length, n_small=size.n_small,

@@ -28,7 +28,7 @@ rule summary_md:
     # with each seed's bands, the oscillation measure over its threshold and the cap layers.
     input:
         runs=f"{R}/summary/runs.csv",
-        run_files=run_files_if(MEASURE == "comparative"),
+        run_files=run_files_if(MEASURE.startswith("comparative")),
     params:
         name=STUDY.name,
         cell_axes=[a for a, _ in STUDY.axes] or ["run"],
@@ -48,7 +48,7 @@ rule phase_diagrams:
     # species. Not for named runs.
     input:
         runs=f"{R}/summary/runs.csv",
-        run_files=run_files_if(MEASURE == "comparative"),
+        run_files=run_files_if(MEASURE.startswith("comparative")),
     params:
         axes=list(STUDY.phase_axes or ("drum_length", "contrast")),
         **SUMMARY_PARAMS,

@@ -21,6 +21,40 @@ against a noise model. Here:
 ``ratio_spectrum`` does the same per (frequency, wavenumber) cell of the c_s(z, t) spectra
 (``spectra.cs_spectrum_2d``), each cell's ratio of group means against the F distribution of two
 chi^2 means (the runs of a group add their degrees of freedom).
+
+``comparative_test`` is the study's measure (``comparative_oscillation`` is the older per-cell
+two-seed test, kept as the option ``comparative_seeds``). It sees the three motions the paper
+names through three components of each run, each a band-limited variance at ``periods``
+(default 2-5 rev) over the run's own window before merging (``pre_merging_window``):
+
+* ``halves``: the partial Delta_seg halves (breathing of the halves; ``halves_band_variance``);
+* ``position``: the interior bands' centres (translation: an L-band moving at constant width);
+* ``width``: the interior bands' widths (an S-band breathing at a fixed position)
+  (``spectra.band_motion_variance``).
+
+Why descriptors rather than the c_s(z, t) power at the bands' wavenumbers: the counting noise
+of c_s is white over every (f, k) cell and a band edge's motion puts its power into a few
+wavenumbers only when the pattern is regular; the descriptors gather the motion of each edge
+into one series whatever the pattern, and say which motion it is (claim 5c asks for position at
+constant width).
+
+Error model, per component: y = ln P + s^2 / 2 with the run's own sampling variance
+s^2 = var ln P from its spectra and cross-spectra (``spectra.joint_band_variance``: the
+spectrum's shape, the Hann bins' overlap and the correlation between the component's series,
+e.g. two bands sharing an edge, all counted), plus a between-seed variance tau^2. The default
+band is 2-5 rev, not 2-10: with 6-rev Welch segments the 10-6 rev part falls in the lowest bin,
+which the 6-rev detrend and the segments do not resolve; measured on still fields, its estimate
+varies 1.2 (white) to 1.8 (red edge noise) times more than its spectrum predicts, while at 2-5
+rev the prediction is within 10 % (docs/analysis.md). tau^2 is the
+method-of-moments (DerSimonian-Laird) estimate pooled over every cell given, controls included:
+Q = sum over cells of sum_i w_i (y_i - ybar_w)^2 with w = 1/s^2, tau^2 = max(0, (Q - df) / C),
+df = sum (n_cell - 1), C = sum (sum w - sum w^2 / sum w). A cell's d = mean y (contrast runs) -
+mean y (control runs), var d = sum (s_i^2 + tau^2) / n^2 over each group; one-sided normal test
+(tau^2 is pooled over the study, not the cell's df = 2). ``ratio`` = exp(d): ratio of the
+geometric means. The combined call: Holm over the components (``statsmodels.stats.multitest``),
+``p_value`` the smallest Holm-adjusted p; over the cells of a study ``study_comparative``
+applies Holm again over the contrast cells (``p_adjusted``; ``called`` = p_adjusted <
+SIGNIFICANCE).
 """
 
 from __future__ import annotations
@@ -32,10 +66,12 @@ import numpy as np
 import xarray as xr
 from scipy import special, stats
 
-from .spectra import band_key, cs_spectrum_2d, halves_band_variance
+from .spectra import band_key, cs_spectrum_2d, halves_band_variance, joint_band_variance, motion_series
+from .oscillation import analysis_window
 from .timeline import pre_merging_window
 
-__all__ = ["SIGNIFICANCE", "band_power", "common_window", "comparative_oscillation", "ratio_spectrum"]
+__all__ = ["SIGNIFICANCE", "COMPONENTS", "DEFAULT_TAU2", "band_power", "common_window", "comparative_oscillation", "ratio_spectrum",
+           "run_components", "pooled_tau2", "comparative_test", "study_comparative"]
 
 SIGNIFICANCE = 0.01
 _BAND_KEY = re.compile(r"delta_seg_halves_variance_(\d+(?:p\d+)?_\d+(?:p\d+)?rev)")
@@ -158,3 +194,161 @@ def ratio_spectrum(contrast_runs, control_runs, window=None) -> xr.Dataset:
     out.attrs.update(threshold=threshold, n_contrast=n_c, n_control=len(spectra) - n_c, dof_contrast=nu_c,
                      dof_control=nu_b)
     return out
+
+
+# ---- the study's measure: three components, each run over its own window, tau^2 pooled ----------
+COMPONENTS = ("halves", "position", "width")
+# Between-seed variance of y (ln band power at 2-5 rev) per component, pooled over the nine cells
+# of the default study kept in the repository (18 runs; benchmarks/comparative_rates.py prints
+# it): what a test of one run against one control uses, since two runs cannot estimate it. The
+# band motion varies between seeds far beyond its sampling error (other patterns, other bands),
+# the halves hardly.
+DEFAULT_TAU2 = {"halves": 0.018, "position": 0.36, "width": 0.20}
+
+
+def run_components(run, periods=(2.0, 5.0), window=None) -> dict:
+    """{component: (P, var ln P)} of one run Dataset over ``window`` (rev; None: its own
+    ``pre_merging_window``), plus "window_rev". P (``spectra.joint_band_variance`` of the
+    component's series, ``spectra.motion_series``): dimensionless for halves, m^2 for position
+    and width; (nan, nan) where a run has no interior band."""
+    if _is_metrics(run):
+        raise ValueError("the components need the run file (a Dataset): metrics dicts store only the halves")
+    window = pre_merging_window(run) if window is None else analysis_window(run["rotation"].values, window, 0.0)
+    step, series = motion_series(run, window)
+    out = {c: joint_band_variance(series[c], step, periods) if series[c] else (float("nan"), float("nan"))
+           for c in COMPONENTS}
+    out["window_rev"] = [float(window[0]), float(window[1])]
+    return out
+
+
+def _log_estimate(p: float, var: float) -> tuple[float, float]:
+    """(ln P + var / 2, var): the log band power with its delta-method bias E[ln P] - ln E[P] =
+    -var / 2 removed, so that runs of different window lengths compare; NaN when P is not a
+    finite positive estimate."""
+    if not (np.isfinite(p) and p > 0 and np.isfinite(var) and var > 0):
+        return float("nan"), float("nan")
+    return float(np.log(p) + 0.5 * var), float(var)
+
+
+def pooled_tau2(groups) -> float:
+    """Between-seed variance of y pooled over ``groups`` (each a list of (y, s^2) of the runs of one
+    cell; module docstring: DerSimonian-Laird with one mean per cell). 0 without replicates."""
+    q = c = 0.0
+    df = 0
+    for g in groups:
+        g = [(y, v) for y, v in g if np.isfinite(y) and np.isfinite(v) and v > 0]
+        if len(g) < 2:
+            continue
+        y = np.array([a for a, _ in g])
+        w = 1.0 / np.array([b for _, b in g])
+        ybar = np.sum(w * y) / np.sum(w)
+        q += float(np.sum(w * (y - ybar) ** 2))
+        c += float(np.sum(w) - np.sum(w**2) / np.sum(w))
+        df += len(g) - 1
+    if df == 0 or c <= 0:
+        return 0.0
+    return max(0.0, (q - df) / c)
+
+
+def _component_test(contrast, control, tau2: float) -> dict:
+    """One component: ``contrast``, ``control`` lists of (y, s^2); the normal test of d."""
+    contrast = [(y, v) for y, v in contrast if np.isfinite(y)]
+    control = [(y, v) for y, v in control if np.isfinite(y)]
+    if not contrast or not control:
+        return dict(ratio=None, ci_low=None, ci_high=None, p_value=None, significant=False, log_ratio=None,
+                    standard_error=None, n_contrast=len(contrast), n_control=len(control))
+    d = float(np.mean([y for y, _ in contrast]) - np.mean([y for y, _ in control]))
+    var = (sum(v + tau2 for _, v in contrast) / len(contrast) ** 2
+           + sum(v + tau2 for _, v in control) / len(control) ** 2)
+    se = float(np.sqrt(var))
+    q95 = float(stats.norm.ppf(0.975))
+    p = float(stats.norm.sf(d / se))
+    return dict(ratio=float(np.exp(d)), ci_low=float(np.exp(d - q95 * se)), ci_high=float(np.exp(d + q95 * se)),
+                p_value=p, significant=bool(p < SIGNIFICANCE), log_ratio=d, standard_error=se,
+                n_contrast=len(contrast), n_control=len(control))
+
+
+def _combine(tests: dict) -> dict:
+    """Holm over the components that have a test: each component's ``p_holm``; the combined call's
+    p_value (the smallest adjusted p), significant, and the component that carries it."""
+    from statsmodels.stats.multitest import multipletests
+
+    names = [c for c in COMPONENTS if tests[c]["p_value"] is not None]
+    if not names:
+        return dict(p_value=None, significant=False, component=None, correction="holm over components")
+    _, adj, _, _ = multipletests([tests[c]["p_value"] for c in names], method="holm")
+    for c, a in zip(names, adj):
+        tests[c]["p_holm"] = float(a)
+    best = names[int(np.argmin(adj))]
+    return dict(p_value=float(np.min(adj)), significant=bool(np.min(adj) < SIGNIFICANCE), component=best,
+                correction="holm over components")
+
+
+def _logs(components) -> dict:
+    return {c: [_log_estimate(*r[c]) for r in components] for c in COMPONENTS}
+
+
+def comparative_test(contrast_runs, control_runs, periods=(2.0, 5.0), tau2=None, windows=None) -> dict:
+    """The study's comparative measure (module docstring) of contrast runs against their
+    equal-friction controls (run Datasets, or ``run_components`` dicts already computed).
+
+    ``tau2``: {component: between-seed variance of y} (e.g. ``pooled_tau2`` over a study), a
+    number for every component, "pooled": pooled over the two groups given (0 with one run in
+    each), or None: DEFAULT_TAU2 (the default study's). ``windows``: per run (contrast then control) a window (rev), None: each run's own
+    before merging. Returns {component: ratio, ci_low, ci_high, p_value (one-sided, raw),
+    p_holm, significant (raw p < SIGNIFICANCE), tau2, ...}, "combined": p_value, significant,
+    component, and "windows_rev" of the runs."""
+    contrast_runs, control_runs = list(contrast_runs), list(control_runs)
+    if not contrast_runs or not control_runs:
+        raise ValueError(f"need at least one contrast run and one control run; got {len(contrast_runs)} and "
+                         f"{len(control_runs)}")
+    runs = contrast_runs + control_runs
+    windows = list(windows) if windows is not None else [None] * len(runs)
+    comps = [r if isinstance(r, Mapping) and "halves" in r else run_components(r, periods, w)
+             for r, w in zip(runs, windows)]
+    logs = _logs(comps)
+    n_c = len(contrast_runs)
+    out = {}
+    for c in COMPONENTS:
+        if tau2 is None:
+            t2 = DEFAULT_TAU2[c]
+        elif isinstance(tau2, str):
+            if tau2 != "pooled":
+                raise ValueError(f"tau2 = {tau2!r}; allowed: None, 'pooled', a number >= 0 or a dict by component")
+            t2 = pooled_tau2([logs[c][:n_c], logs[c][n_c:]])
+        else:
+            t2 = float(tau2[c] if isinstance(tau2, Mapping) else tau2)
+        out[c] = {**_component_test(logs[c][:n_c], logs[c][n_c:], t2), "tau2": t2}
+    out["combined"] = _combine(out)
+    out["periods_rev"] = [float(v) for v in periods]
+    out["windows_rev"] = [r["window_rev"] for r in comps]
+    return out
+
+
+def study_comparative(cells: Mapping, controls: Mapping, run_components_by_id: Mapping,
+                      correction: str = "holm") -> dict:
+    """The comparative measure over a study: ``cells`` {cell key: [run ids]}, ``controls``
+    {cell key: [control run ids]} for the contrast cells, ``run_components_by_id`` {run id:
+    ``run_components`` dict}. tau^2 per component pooled over every cell (controls included);
+    the contrast cells' combined p corrected over the cells (``correction``: a
+    ``statsmodels.stats.multitest.multipletests`` method, "holm" or "fdr_bh"). Returns {cell key:
+    comparative_test's dict plus p_adjusted, called} for the contrast cells, and "tau2"."""
+    from statsmodels.stats.multitest import multipletests
+
+    if correction not in ("holm", "fdr_bh"):
+        raise ValueError(f"correction = {correction!r}; allowed: 'holm', 'fdr_bh'")
+    logs = {r: _logs([comp])for r, comp in run_components_by_id.items()}
+    tau2 = {c: pooled_tau2([[logs[r][c][0] for r in ids] for ids in cells.values()]) for c in COMPONENTS}
+    out = {k: comparative_test([run_components_by_id[r] for r in cells[k]],
+                               [run_components_by_id[r] for r in ids], tau2=tau2)
+           for k, ids in controls.items() if ids}
+    keys = [k for k in out if out[k]["combined"]["p_value"] is not None]
+    if keys:
+        _, adj, _, _ = multipletests([out[k]["combined"]["p_value"] for k in keys], method=correction)
+        for k, a in zip(keys, adj):
+            out[k]["p_adjusted"] = float(a)
+            out[k]["called"] = bool(a < SIGNIFICANCE)
+    for k in out:
+        out[k].setdefault("p_adjusted", None)
+        out[k].setdefault("called", False)
+    return {"cells": out, "tau2": tau2, "correction": correction}

@@ -48,6 +48,8 @@ __all__ = [
     "descriptor_spectra",
     "paper_descriptors",
     "cs_spectrum_2d",
+    "motion_series",
+    "joint_band_variance",
 ]
 
 DETREND_REV = 6.0
@@ -312,3 +314,86 @@ def cs_spectrum_2d(ds, window=None, detrend_rev: float = DETREND_REV, segment_re
     out.attrs.update(dof=2.0 * _dof(n_seg, 1), n_slices=int(z.size), slice_width_m=dz, step_rev=step,
                      window_from_rev=float(lo), window_to_rev=float(hi))
     return out
+
+
+def motion_series(ds, window=None, min_width: int = 2, level: float = 0.01, max_lost: float = 0.2):
+    """(step (rev), {"halves": [left, right], "position": [centres], "width": [widths]}) over
+    ``window`` (rev): the paper's partial Delta_seg halves (dimensionless) and the centres and
+    widths (m) of the interior bands whose edges were found in at least 1 - ``max_lost`` of the
+    samples (``descriptor_series``). Bands at the end caps are left out: their centre and width
+    are both their one free edge."""
+    series = descriptor_series(ds, window, min_width, level)
+    step = _step(series["rotation"])
+    names = sorted({c.rsplit("_", 2)[0] for c in series.columns if c.startswith("band")},
+                   key=lambda n: int(n[4:].split("_")[0]))
+    ok = [n for n in names[1:-1] if np.mean(~np.isfinite(series[f"{n}_centre_m"].to_numpy(float))) <= max_lost]
+    return step, {"halves": [series["delta_seg_left"].to_numpy(float), series["delta_seg_right"].to_numpy(float)],
+                  "position": [series[f"{n}_centre_m"].to_numpy(float) for n in ok],
+                  "width": [series[f"{n}_width_m"].to_numpy(float) for n in ok]}
+
+
+# Correlation of the periodogram ordinates of bins 0, 1, 2 apart under a Hann window (white noise):
+# the window's DFT is (1/2, -1/4) at offsets (0, 1), so neighbouring bins' DFT values correlate by
+# -2/3 and two apart by 1/6 (sum of w^2 e^{-2 pi i k n / N} over sum of w^2); ordinates by their squares.
+HANN_BIN_RHO2 = (1.0, 4.0 / 9.0, 1.0 / 36.0)
+
+
+def _k_eff(n_seg: int) -> float:
+    return n_seg / (1.0 + 2.0 * (1.0 - 1.0 / max(n_seg, 1)) * HANN_HALF_OVERLAP_RHO**2)
+
+
+def log_power_variance(auto, cross, bins, n_seg: int) -> float:
+    """var ln P of P = the sum of Welch estimates ``auto`` (series, bins) over the series and the
+    bins (``joint_band_variance``'s formula): ``cross`` (series, series, bins) the cross-spectral
+    magnitudes |S_ab| (its diagonal is not read: ``auto``), ``bins`` the bins' indices (their
+    distance sets the Hann correlation), ``n_seg`` the Welch segments."""
+    auto = np.asarray(auto, float)
+    bins = np.asarray(bins)
+    lag = np.abs(bins[:, None] - bins[None, :])
+    rho2 = np.where(lag < len(HANN_BIN_RHO2), np.take(HANN_BIN_RHO2, np.minimum(lag, len(HANN_BIN_RHO2) - 1)), 0.0)
+    mag = np.array(cross, float, copy=True)
+    idx = np.arange(auto.shape[0])
+    mag[idx, idx] = auto
+    acc = float(np.einsum("abi,ij,abj->", mag, rho2, mag))
+    return acc / (_k_eff(n_seg) * float(auto.sum()) ** 2)
+
+
+def joint_band_variance(columns, step_rev: float, periods=(2.0, 10.0), detrend_rev: float = DETREND_REV,
+                        segment_rev: float = SEGMENT_REV) -> tuple[float, float]:
+    """(P, var ln P) of the mean over ``columns`` (series of one sampling) of their band-limited
+    variances (``band_variance``), var ln P from the series' own spectra and cross-spectra.
+
+    For Gaussian series the Welch estimates of two ordinates, series a at bin i and b at bin j,
+    covary by |S_ab|^2 rho2(i - j) / K_eff (rho2: ``HANN_BIN_RHO2``, K_eff as the module says), so
+    var P / P^2 = sum_{a,b,i,j} rho2(i - j) |S_ab(f_i)| |S_ab(f_j)| / (K_eff (sum_{a,i} S_aa(f_i))^2)
+    (``log_power_variance``). |S_ab|^2 is estimated by Welch's |S^_ab|^2 minus its noise
+    S^_aa S^_bb / K_eff (at least 0), so that independent series add no covariance: the mean of n
+    independent series has n times the degrees of freedom of one, neighbouring bands that share
+    an edge or the two halves of one drum fewer. var ln P = var P / P^2 (delta method). (nan,
+    nan) without a finite series or band bin."""
+    cols = [np.asarray(c, float) for c in columns]
+    cols = [c for c in cols if np.isfinite(c).sum() >= 2]
+    if not cols:
+        return float("nan"), float("nan")
+    y = np.nan_to_num(np.array([detrended(c, step_rev, detrend_rev) for c in cols]))
+    nper = max(4, int(round(segment_rev / step_rev)))
+    n = y.shape[1]
+    if n < nper:
+        raise ValueError(f"a window of {n * step_rev:.3g} rev is shorter than one {segment_rev:g}-rev segment")
+    n_seg = 1 + (n - nper) // (nper - nper // 2)
+    fs = 1.0 / step_rev
+    f, auto = signal.welch(y, fs=fs, nperseg=nper, axis=-1)
+    m = np.flatnonzero(_band_bins(f, periods))
+    if m.size == 0:
+        return float("nan"), float("nan")
+    auto = auto[:, m]
+    total = float(auto.sum())
+    if not total > 0:
+        return 0.0, float("nan")
+    if y.shape[0] > 1:
+        _, pab = signal.csd(y[:, None, :], y[None, :, :], fs=fs, nperseg=nper, axis=-1)
+        cross = np.sqrt(np.maximum(np.abs(pab[..., m]) ** 2 - auto[:, None, :] * auto[None, :, :] / _k_eff(n_seg), 0.0))
+    else:
+        cross = np.zeros((1, 1, m.size))
+    p = total * float(f[1] - f[0]) / y.shape[0]
+    return p, log_power_variance(auto, cross, m, n_seg)

@@ -101,9 +101,11 @@ properties:
       oscillation_measure:
         description: >-
           what the oscillation diagram and summary.md show per cell, over its threshold (1 = the
-          threshold): strength (the 2-D Fourier test's peak strength / its 1 % threshold, per run)
-          or comparative (the contrast runs' spectrum against their equal-friction control's)
-        enum: [strength, comparative]
+          threshold): strength (the 2-D Fourier test's peak strength / its 1 % threshold, per run),
+          comparative (the halves, band positions and band widths of the contrast runs against their
+          equal-friction control's, between-seed variance pooled over the study, Holm over the
+          contrast cells) or comparative_seeds (the older per-cell two-seed test of the halves)
+        enum: [strength, comparative, comparative_seeds]
         default: strength
       band_convention:
         description: >-

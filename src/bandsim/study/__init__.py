@@ -24,11 +24,11 @@ from .jobs import checkpoint_dir_for, config_text, job_threads, log_to, run_simu
 from .per_run import PERFORMANCE_ATTRS, analyze_dataset, analyze_run, write_json
 from .progress import progress, progress_line
 from .resources import RESOURCE_DEFAULTS, RESOURCES, estimate_resources
-from .summary import (OSCILLATION_MEASURES, RUNS_COLUMNS, band_count_table, engine_warning, oscillation_table,
+from .summary import (RUNS_COLUMNS, band_count_table, engine_warning, oscillation_table,
                       runs_table, write_phase_diagrams, write_runs_csv, write_summary_md)
 
 __all__ = [
-    "DEFAULT_NAME", "DEFAULT_STUDY", "DERIVED_AXES", "OSCILLATION_MEASURES", "PERFORMANCE_ATTRS", "RESERVED_NAMES",
+    "DEFAULT_NAME", "DEFAULT_STUDY", "DERIVED_AXES", "PERFORMANCE_ATTRS", "RESERVED_NAMES",
     "RESOURCES", "RESOURCE_DEFAULTS", "RUNS_COLUMNS", "RUNTIME_KEYS", "STUDY_CHECKPOINT_EVERY_REV", "WARM_CONFIG",
     "Run", "Study", "StudyError", "analyze_dataset", "analyze_run", "axis_label", "band_count_table",
     "checkpoint_dir_for", "compose", "config_text", "default_schema_path", "design_axes", "design_kind",

@@ -5,7 +5,10 @@ runs.csv has one row per run (RUNS_COLUMNS, then the study's own axes). A cell i
 differ only in their seed. The phase tables group runs.csv over the study's two phase axes (drum
 length x contrast for a product study, phase_axes of a grid). Band counts stay integers: each
 seed's count, and their mode with the range. The oscillation is a continuous measure over its
-threshold (1 = the threshold), chosen by name from OSCILLATION_MEASURES.
+threshold (1 = the threshold), chosen by name from bandsim.analysis.summary.OSCILLATION_MEASURES.
+The tables themselves are computed by bandsim.analysis.summary (one implementation each); this
+module writes them to files. bandsim.analysis is imported where it is used: the study's
+Snakefile reads this package at every start.
 """
 
 from __future__ import annotations
@@ -38,10 +41,6 @@ RUNS_COLUMNS = [
     "engine_digest",
 ]
 DEFAULT_PHASE_AXES = ("drum_length", "contrast")
-BAND_CONVENTIONS = {
-    "paper": ("_paper", "bands in the paper's convention: S-bands at the end caps not counted"),
-    "full": ("", "every band counted, those at the end caps included"),
-}
 
 
 # ---- runs.csv ----------------------------------------------------------------------------------
@@ -111,160 +110,40 @@ def write_runs_csv(metrics_paths, out_path):
     return df
 
 
-# ---- the oscillation measure -------------------------------------------------------------------
-def strength_measure(cell, control=None, run_files=None) -> dict:
-    """The 2-D Fourier test's strength over its 1 % threshold, run by run (oscillating at >= 1);
-    the cell's value is the median over its runs."""
-    per_run = (np.asarray(cell["oscillation_strength"], dtype=float)
-               / np.asarray(cell["oscillation_threshold"], dtype=float))
-    finite = per_run[np.isfinite(per_run)]
-    value = float(np.median(finite)) if finite.size else math.nan
-    return dict(value=value, per_run=[float(v) for v in per_run], low=None, high=None,
-                above=bool(value >= 1.0), p_value=None)
+# ---- the phase tables: one implementation each, in bandsim.analysis.summary ---------------------
+def _measures() -> dict:
+    from ..analysis.summary import OSCILLATION_MEASURES
+
+    return OSCILLATION_MEASURES
 
 
-def comparative_measure(cell, control, run_files) -> dict:
-    """The contrast runs' oscillation spectrum against their equal-friction control's
-    (``bandsim.analysis.comparative_oscillation``): ratio over threshold with its interval; the
-    cell is above when the comparison is significant. NaN for a cell without control runs."""
-    from .. import analysis
-    from .config import StudyError
+def _conventions() -> dict:
+    from ..analysis.summary import BAND_CONVENTIONS
 
-    compare = getattr(analysis, "comparative_oscillation", None)
-    if compare is None:
-        raise StudyError("analysis.oscillation_measure: 'comparative' needs bandsim.analysis."
-                         "comparative_oscillation, which this bandsim lacks; allowed here: 'strength'")
-    if control is None or len(control) == 0:
-        return dict(value=math.nan, per_run=[], low=None, high=None, above=False, p_value=None)
-    contrast_runs = [analysis.open_run(run_files[r]) for r in cell["run_id"]]
-    control_runs = [analysis.open_run(run_files[r]) for r in control["run_id"]]
-    res = compare(contrast_runs, control_runs)
-    threshold = float(res["threshold"])
-    return dict(value=float(res["ratio"]) / threshold, per_run=[], low=float(res["ci_low"]) / threshold,
-                high=float(res["ci_high"]) / threshold, above=bool(res["significant"]),
-                p_value=float(res["p_value"]))
+    return BAND_CONVENTIONS
 
 
-# name -> (function(cell rows, control rows, run files) -> dict, what its value is, per run or per cell)
-OSCILLATION_MEASURES = {
-    "strength": (strength_measure, "oscillation strength / its 1 % threshold (2-D Fourier test of c_s(z, t))"),
-    "comparative": (comparative_measure, "oscillation against the equal-friction control: spectral ratio / "
-                    "its threshold"),
-}
-
-
-def _measure(name: str):
-    if name not in OSCILLATION_MEASURES:
-        raise ValueError(f"oscillation measure = {name!r}; allowed: {', '.join(OSCILLATION_MEASURES)}")
-    return OSCILLATION_MEASURES[name]
-
-
-def _axes(df, axes) -> list[str]:
-    axes = [axes] if isinstance(axes, str) else list(axes)
-    missing = [a for a in axes + ["seed"] if a not in df.columns]
-    if missing:
-        raise ValueError(f"run table lacks columns {missing} (has {list(df.columns)})")
-    return axes
-
-
-def _by_seed(seeds, values, fmt) -> str:
-    """``s1:3, s2:2`` (a missing value: ``-``)."""
-    out = []
-    for seed, v in zip(seeds, values):
-        ok = v is not None and not (isinstance(v, float) and not math.isfinite(v))
-        out.append(f"s{int(seed)}:{fmt(v) if ok else '-'}")
-    return ", ".join(out)
+def __getattr__(name):  # the measures' and conventions' tables, from bandsim.analysis when asked for
+    if name == "OSCILLATION_MEASURES":
+        return _measures()
+    if name == "BAND_CONVENTIONS":
+        return _conventions()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def oscillation_table(df, axes=DEFAULT_PHASE_AXES, measure: str = "strength", controls: dict | None = None,
                       run_files: dict | None = None):
-    """One row per cell of ``axes``: the oscillation measure over its threshold.
+    """The oscillation table over ``axes`` (``bandsim.analysis.summary.oscillation_by_cell``)."""
+    from ..analysis.summary import oscillation_by_cell
 
-    Columns: the axes; n_seeds, n_runs; n_oscillating (the detector's calls, run by run);
-    measure (its name); is_control (the cell is another's equal-friction control); over_threshold (the cell's value, 1 = the threshold), over_threshold_low
-    and _high (its interval, where the measure has one), over_threshold_by_seed (``s1:0.34,
-    s2:0.44``, where the measure is per run); above_threshold; p_value; median_period_rotations
-    (rev, over the oscillating runs); window_from_rev_min / _max, window_to_rev_min / _max (rev:
-    the runs' analysis windows). ``controls``: run id -> its control's run ids; ``run_files``: run
-    id -> cs.nc (both for the comparative measure)."""
-    import pandas as pd
-
-    axes = _axes(df, axes)
-    fn, _ = _measure(measure)
-    rows, per_run = [], {}
-    control_ids = {c for ids in (controls or {}).values() for c in ids}
-    for key, cell in df.groupby(axes, sort=True):
-        key = key if isinstance(key, tuple) else (key,)
-        cell = cell.sort_values("seed", kind="stable")
-        control = None
-        if controls and "run_id" in df:
-            ids = list(dict.fromkeys(c for r in cell["run_id"] for c in controls.get(r, [])))
-            control = df[df["run_id"].isin(ids)]
-        m = fn(cell, control, run_files)
-        per_run[key] = list(zip(cell["seed"], m["per_run"]))
-        oscillating = cell["oscillating"].astype("boolean").fillna(False).astype(bool)
-        period = pd.to_numeric(cell["oscillation_period_rotations"], errors="coerce").where(oscillating)
-        w0 = pd.to_numeric(cell.get("window_from_rev", pd.Series(np.nan, index=cell.index)), errors="coerce")
-        w1 = pd.to_numeric(cell.get("window_to_rev", pd.Series(np.nan, index=cell.index)), errors="coerce")
-        rows.append({
-            **dict(zip(axes, key)),
-            "n_seeds": int(cell["seed"].nunique()), "n_runs": int(len(cell)),
-            "n_oscillating": int(oscillating.sum()), "measure": measure,
-            "is_control": bool("run_id" in cell and set(cell["run_id"]) & control_ids),
-            "over_threshold": m["value"], "over_threshold_low": m["low"], "over_threshold_high": m["high"],
-            "over_threshold_by_seed": _by_seed(cell["seed"], m["per_run"], lambda v: f"{v:.2f}") if m["per_run"] else "",
-            "above_threshold": m["above"], "p_value": m["p_value"],
-            "median_period_rotations": float(period.median()) if period.notna().any() else math.nan,
-            "window_from_rev_min": w0.min(), "window_from_rev_max": w0.max(),
-            "window_to_rev_min": w1.min(), "window_to_rev_max": w1.max(),
-        })
-    table = pd.DataFrame(rows)
-    table.attrs["per_run"] = per_run  # cell -> [(seed, value)], for summary.md (not a column)
-    return table
-
-
-# ---- band counts -------------------------------------------------------------------------------
-def _mode(values) -> float:
-    """The most common value (ties: the smaller); NaN without values."""
-    values = [int(v) for v in values if np.isfinite(v)]
-    if not values:
-        return math.nan
-    counts = {v: values.count(v) for v in sorted(set(values))}
-    return float(max(counts, key=lambda v: (counts[v], -v)))
+    return oscillation_by_cell(df, axes, measure, controls, run_files)
 
 
 def band_count_table(df, axes=DEFAULT_PHASE_AXES, convention: str = "paper"):
-    """One row per cell of ``axes``: the final band counts as integers.
+    """The band-count table over ``axes`` (``bandsim.analysis.summary.bands_by_cell``)."""
+    from ..analysis.summary import bands_by_cell
 
-    ``convention`` "paper" (n_s_bands_paper, n_l_bands_paper: S-bands at the end caps not
-    counted) or "full" (n_s_bands, n_l_bands). Columns: the axes; n_seeds, n_runs; per species
-    (s, l) n_{s,l}_bands_by_seed (``s1:3, s2:2``), _mode (the most common count; ties: the
-    smaller), _min and _max; final_from_rev_min, final_to_rev_max (rev: the final state's
-    window). ``table.attrs["convention"]`` names the convention."""
-    import pandas as pd
-
-    if convention not in BAND_CONVENTIONS:
-        raise ValueError(f"convention = {convention!r}; allowed: {', '.join(BAND_CONVENTIONS)}")
-    axes = _axes(df, axes)
-    suffix = BAND_CONVENTIONS[convention][0]
-    rows = []
-    for key, cell in df.groupby(axes, sort=True):
-        key = key if isinstance(key, tuple) else (key,)
-        cell = cell.sort_values("seed", kind="stable")
-        row = {**dict(zip(axes, key)), "n_seeds": int(cell["seed"].nunique()), "n_runs": int(len(cell))}
-        for sp in ("s", "l"):
-            counts = pd.to_numeric(cell[f"n_{sp}_bands{suffix}"], errors="coerce").to_numpy(float)
-            row[f"n_{sp}_bands_by_seed"] = _by_seed(cell["seed"], counts, lambda v: f"{int(v)}")
-            row[f"n_{sp}_bands_mode"] = _mode(counts)
-            row[f"n_{sp}_bands_min"] = float(np.nanmin(counts)) if np.isfinite(counts).any() else math.nan
-            row[f"n_{sp}_bands_max"] = float(np.nanmax(counts)) if np.isfinite(counts).any() else math.nan
-        nan = pd.Series(np.nan, index=cell.index)
-        row["final_from_rev_min"] = pd.to_numeric(cell.get("final_from_rev", nan), errors="coerce").min()
-        row["final_to_rev_max"] = pd.to_numeric(cell.get("final_to_rev", nan), errors="coerce").max()
-        rows.append(row)
-    table = pd.DataFrame(rows)
-    table.attrs["convention"] = convention
-    return table
+    return bands_by_cell(df, convention, axes)
 
 
 # ---- what each diagram states --------------------------------------------------------------------
@@ -334,7 +213,7 @@ def write_phase_diagrams(runs_csv, oscillation_csv, oscillation_png, bands_csv, 
     osc_window = oscillation_window_text(tables["phase_oscillation"])
     final = band_window_text(df)
     _write_png(plot_phase_oscillation, tables["phase_oscillation"], oscillation_png, axes=axes,
-               title=f"oscillation ({n} runs): {OSCILLATION_MEASURES[measure][1]}\n{osc_window}")
+               title=f"oscillation ({n} runs): {_measures()[measure][1]}\n{osc_window}")
     _write_png(plot_phase_bands, tables["phase_bands"], bands_png, axes=axes,
                title=f"bands in the final state ({n} runs); {final}")
     _write_png(plot_phase_cap_layer, tables["phase_cap_layer"], cap_layer_png, axes=axes,
@@ -370,24 +249,30 @@ def summary_markdown(df, cell_axes, name: str, measure: str = "strength", band_c
     osc_table = oscillation_table(df, cell_axes, measure, controls, run_files)
     osc = osc_table.set_index(cell_axes)
     osc.attrs["per_run"] = osc_table.attrs["per_run"]
+    comparative = measure == "comparative"
     lines = [
         f"# Study {name}: {len(df)} runs, {len(bands)} cells",
         "",
-        f"- Bands (L + S, each seed): {BAND_CONVENTIONS[band_convention][1]}; {band_window_text(df)}.",
-        f"- Oscillation: {OSCILLATION_MEASURES[measure][1]}; 1 = the threshold, **bold** at or above it; "
+        f"- Bands (L + S, each seed): {_conventions()[band_convention][1]}; {band_window_text(df)}.",
+        f"- Oscillation: {_measures()[measure][1]}; 1 = the threshold, **bold** at or above it; "
         f"{oscillation_window_text(osc_table)}.",
         f"- Cap layers (left/right, each seed): the species of the layer touching each end cap "
         f"(S, L or mixed); {band_window_text(df)}.",
+        *([f"- Comparative columns: ratio of the contrast runs' band power to their controls' with its "
+           f"95 % interval, for the component that carries the call (halves, position or width); p: the cell's "
+           f"one-sided p (Holm over its components); p_adj: Holm over the contrast cells; called: p_adj < 0.01."]
+          if comparative else []),
         "",
-        "| " + " | ".join(AXIS_HEADERS.get(a, a) for a in cell_axes) + " | seeds | bands | oscillation | cap layers |",
-        "|" + " --- |" * (len(cell_axes) + 4),
+        "| " + " | ".join(AXIS_HEADERS.get(a, a) for a in cell_axes) + " | seeds | bands | oscillation"
+        + (" | ratio [95 %] | p | p_adj | called" if comparative else "") + " | cap layers |",
+        "|" + " --- |" * (len(cell_axes) + 4 + 4 * comparative),
     ]
     for key, cell in df.groupby(cell_axes, sort=True):
         key = key if isinstance(key, tuple) else (key,)
         cell = cell.sort_values("seed", kind="stable")
         row = key if len(cell_axes) > 1 else key[0]  # pandas reads a 1-tuple as (rows, columns)
         b, o = bands.loc[row], osc.loc[row]
-        suffix = BAND_CONVENTIONS[band_convention][0]
+        suffix = _conventions()[band_convention][0]
         pattern = [f"s{int(seed)}: {n_l} L + {n_s} S" for seed, n_l, n_s in
                    zip(cell["seed"], _counts(cell[f"n_l_bands{suffix}"]), _counts(cell[f"n_s_bands{suffix}"]))]
         per_run = osc.attrs["per_run"][key]
@@ -399,9 +284,28 @@ def summary_markdown(df, cell_axes, name: str, measure: str = "strength", band_c
                 value += f" [{o['over_threshold_low']:.2f}, {o['over_threshold_high']:.2f}]"
         else:
             value = "- (a control)" if o["is_control"] else "- (no control)"
+        extra = ""
+        if comparative:
+            extra = " | " + " | ".join(_comparative_cells(o))
         lines.append("| " + " | ".join(_axis_text(a, v) for a, v in zip(cell_axes, key))
-                     + f" | {b['n_seeds']} | {'; '.join(pattern)} | {value} | {_cap_calls(cell)} |")
+                     + f" | {b['n_seeds']} | {'; '.join(pattern)} | {value}{extra} | {_cap_calls(cell)} |")
     return "\n".join(lines) + "\n"
+
+
+def _finite(v) -> bool:
+    return v is not None and isinstance(v, (int, float, np.floating)) and math.isfinite(v)
+
+
+def _p_text(p) -> str:
+    return "-" if not _finite(p) else (f"{p:.2g}" if p >= 1e-4 else f"{p:.1e}")
+
+
+def _comparative_cells(o) -> list[str]:
+    """ratio [95 %] (component), p, p_adj, called of one cell of the comparative measure."""
+    if not _finite(o["ratio"]):
+        return ["-", "-", "-", "-"]
+    ratio = f"{o['ratio']:.2f} [{o['ci_low']:.2f}, {o['ci_high']:.2f}] ({o['component']})"
+    return [ratio, _p_text(o["p_value"]), _p_text(o["p_adjusted"]), "**yes**" if bool(o["called"]) else "no"]
 
 
 def _counts(series) -> list[str]:
