@@ -3,7 +3,7 @@
 Reads only the run-file schema; never imports the engine. Definitions and measured error rates:
 docs/analysis.md. The entry point for one run is ``analyze_dataset(ds, window=(from_rev, to_rev))``
 (``analyze`` is the same function) or ``analyze_file(path, window=...)``; between runs,
-``comparative_oscillation(contrast_runs, control_runs)``.
+``comparative_test(contrast_runs, control_runs)`` (the older ``comparative_oscillation`` beside it).
 """
 
 from .bands import (
@@ -17,7 +17,7 @@ from .bands import (
     mixed_expectation,
 )
 from .caps import cap_layers, cap_share_series
-from .comparative import comparative_oscillation, ratio_spectrum
+from .comparative import comparative_oscillation, comparative_test, ratio_spectrum, study_comparative
 from .core import core_index_early, radial_core_per_band, radial_core_series
 from .coremap import core_map
 from .merging import merging_shares
@@ -59,6 +59,7 @@ __all__ = [
     "cap_layers",
     "cap_share_series",
     "comparative_oscillation",
+    "comparative_test",
     "core_index_early",
     "core_map",
     "count_bands",
@@ -90,5 +91,6 @@ __all__ = [
     "run_parameters",
     "runs_frame",
     "slice_edges",
+    "study_comparative",
     "validate_schema",
 ]
