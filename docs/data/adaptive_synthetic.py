@@ -1,13 +1,15 @@
 """The adaptive study on the synthetic engine (docs/study.md, "Adaptive studies"): its boundaries
 against the known map, its runs against the fixed grid, and the false-call rate of its repeated looks.
 
-    python docs/data/adaptive_synthetic.py [--replicates N] [--no-main] [--no-null] [--plot-only]
+    python docs/data/adaptive_synthetic.py [--replicates N] [--no-main] [--no-null] [--plot-only] [--study-wide]
     (writes docs/data/adaptive_synthetic/; the main study ~2 min of one core, 60 null replicates ~10 min)
 
 1. config/adaptive_synthetic.yaml run round by round in this process (bandsim.study.synthetic_engine.
    run_adaptive: the workflow's planner and cell table), each run analysed in full
    (bandsim.analysis.analyze_dataset): assessment.json, cells.csv (the last cell table with the
-   planner's states), rounds.csv, phase_rounds.png.
+   planner's states), rounds.csv, phase_rounds.png. With --study-wide: the same study with the
+   study-wide test the workflow's cell table uses (it reads the run files), each run's metrics
+   those the planner reads: assessment_study_wide.json, cells_study_wide.csv, rounds_study_wide.csv.
 2. The same study on a null map (c* far below every contrast: nothing oscillates), REPLICATES
    times with other seeds (each run's metrics: the band power and the map's band counts,
    synthetic_engine.light_metrics): the share of studies that call any cell, and of the cells
@@ -43,15 +45,31 @@ def load(**over) -> study.Study:
     return study.Study.from_config(spec, ROOT)
 
 
-def main_study(res=None) -> dict:
+def main_study(study_wide: bool = False) -> dict:
+    """The study with each run analysed in full and the band-power test (files without suffix),
+    or (``study_wide``) with the study-wide test of the workflow's cell table on the run files
+    and the planner's metrics only (files ``*_study_wide``)."""
+    import tempfile
+
     st = load()
-    res = res or se.run_adaptive(st)
+    suffix = "_study_wide" if study_wide else ""
+    if study_wide:
+        m = se.phase_map(st.spec["synthetic_engine"])
+        with tempfile.TemporaryDirectory() as tmp:
+            res = se.run_adaptive(st, lambda ds: se.light_metrics(ds, m), run_dir=tmp)
+    else:
+        res = se.run_adaptive(st)
     a = se.assess(res, st)
     OUT.mkdir(exist_ok=True)
-    res["table"].to_csv(OUT / "cells.csv", index=False, float_format="%.6g")
+    res["table"].to_csv(OUT / f"cells{suffix}.csv", index=False, float_format="%.6g")
     _, core_hours = ad.run_cost(st)
     rounds = ad.rounds_table(res["plans"], core_hours)
-    rounds.to_csv(OUT / "rounds.csv", index=False, float_format="%.6g")
+    rounds.to_csv(OUT / f"rounds{suffix}.csv", index=False, float_format="%.6g")
+    if study_wide:
+        a["stop_text"] = ad.stop_text(res["plans"])
+        a["runs_per_round"] = [len(p["runs"]) for p in res["plans"] if p["runs"]]
+        (OUT / "assessment_study_wide.json").write_text(json.dumps(a, indent=1) + "\n")
+        return a
     a["stop_text"] = ad.stop_text(res["plans"])
     a["runs_per_round"] = [len(p["runs"]) for p in res["plans"] if p["runs"]]
     (OUT / "assessment.json").write_text(json.dumps(a, indent=1) + "\n")
@@ -96,6 +114,9 @@ if __name__ == "__main__":
     if "--plot-only" in sys.argv:  # the figure again from the tables kept here
         plot(pd.read_csv(OUT / "cells.csv"), pd.read_csv(OUT / "rounds.csv"),
              json.loads((OUT / "assessment.json").read_text()))
+        sys.exit(0)
+    if "--study-wide" in sys.argv:
+        print(json.dumps(main_study(study_wide=True), indent=1))
         sys.exit(0)
     if "--no-main" not in sys.argv:
         a = main_study()

@@ -37,7 +37,11 @@ def round_inputs(wildcards):
     files = [round_plan_file(j) for j in range(k + 1)]
     ids = [r["run_id"] for j, f in enumerate(files)
            for r in (study.start_round(STUDY.spec) if j == 0 else study.read_round(f))["runs"]]
-    return dict(rounds=files, metrics=expand(f"{R}/runs/{{run}}/metrics.json", run=list(dict.fromkeys(ids))))
+    ids = list(dict.fromkeys(ids))
+    out = dict(rounds=files, metrics=expand(f"{R}/runs/{{run}}/metrics.json", run=ids))
+    if STUDY.oscillation_measure == "comparative":  # the summary's study-wide test reads the run files
+        out["run_files"] = expand(f"{R}/runs/{{run}}/cs.nc", run=ids)
+    return out
 
 
 if ADAPTIVE:
@@ -54,7 +58,8 @@ if ADAPTIVE:
 
     rule round_summary:
         # The cell table after round k: each cell's oscillation call against its control (ratio,
-        # interval, p, study-wide corrected p, called) and its seeds' band counts.
+        # interval, p, study-wide corrected p, called: the summary's comparative test when the
+        # study's oscillation_measure is comparative) and its seeds' band counts.
         input:
             unpack(round_inputs),
         output:

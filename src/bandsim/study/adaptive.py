@@ -203,12 +203,16 @@ def _cell_key(length, contrast) -> tuple:
     return (round(float(length), 9), float(f"{float(contrast):.9g}"))
 
 
-def cell_table(metrics: list[dict], call_level: float, band_suffix: str = "_paper"):
+def cell_table(metrics: list[dict], call_level: float, band_suffix: str = "_paper", run_files: dict | None = None):
     """One row per cell (CALL_COLUMNS) from the runs' metrics.json dicts.
 
-    The oscillation call of a cell against the control at its length (contrast 1): the paper's
-    comparative test on the stored band powers (bandsim.analysis.comparative_oscillation: ratio,
-    its 95 % interval, one-sided p), Holm-corrected over the study's cells with a control
+    The oscillation call of a cell against the control at its length (contrast 1). With
+    ``run_files`` (run id -> its cs.nc; the metrics then carry run_id): the study-wide
+    comparative test of the summary (bandsim.analysis.summary.oscillation_by_cell, measure
+    "comparative": three components, between-seed variance pooled over the study, Holm over
+    components and cells), its ratio, interval, p, p_adjusted and called. Without: the
+    single-component test on the stored band powers (bandsim.analysis.comparative_oscillation:
+    ratio, its 95 % interval, one-sided p), Holm-corrected over the study's cells with a control
     (p_adjusted); called = p_adjusted <= ``call_level``. A control has no call (NaN, called
     False); a cell without a control neither. Band counts: the total (L + S, ``band_suffix``
     "_paper" or "" for every band) of each seed, their mode, minimum and maximum."""
@@ -244,7 +248,39 @@ def cell_table(metrics: list[dict], call_level: float, band_suffix: str = "_pape
     table = pd.DataFrame(rows, columns=[c for c in CALL_COLUMNS if c not in ("p_adjusted", "called")])
     table["p_adjusted"] = holm(table["p_value"].to_numpy(float))
     table["called"] = table["p_adjusted"].le(call_level).fillna(False).astype(bool)
+    if run_files is not None:
+        table = _study_wide_calls(table, metrics, run_files)
     return table[CALL_COLUMNS]
+
+
+def _study_wide_calls(table, metrics: list[dict], run_files: dict):
+    """``table`` with the oscillation columns of the summary's study-wide comparative test."""
+    import pandas as pd
+
+    from ..analysis.summary import oscillation_by_cell
+
+    rows = [dict(run_id=m["run_id"], seed=int(m["axes"]["seed"]), drum_length=float(m["axes"]["drum_length"]),
+                 contrast=float(m["axes"]["contrast"]), oscillating=m.get("oscillating"),
+                 oscillation_period_rotations=m.get("oscillation_period_rotations")) for m in metrics]
+    df = pd.DataFrame(rows)
+    keys = [_cell_key(l, c) for l, c in zip(df["drum_length"], df["contrast"])]
+    control_ids = {}
+    for rid, (length, _) in zip(df["run_id"], keys):
+        control_ids[rid] = [r for r, k in zip(df["run_id"], keys) if k == (length, EQUAL_FRICTION) and r != rid]
+    for rid, key in zip(df["run_id"], keys):
+        if math.isclose(key[1], EQUAL_FRICTION):
+            control_ids[rid] = []
+    osc = oscillation_by_cell(df, ["drum_length", "contrast"], "comparative", control_ids,
+                              {r: str(run_files[r]) for r in df["run_id"]})
+    by_key = {_cell_key(r.drum_length, r.contrast): r for r in osc.itertuples(index=False)}
+    table = table.copy()
+    for col in ("ratio", "ci_low", "ci_high", "p_value", "p_adjusted"):
+        table[col] = [float(getattr(by_key[_cell_key(l, c)], col)) if getattr(by_key[_cell_key(l, c)], col)
+                      is not None else math.nan for l, c in zip(table["drum_length"], table["contrast"])]
+    table["called"] = [bool(by_key[_cell_key(l, c)].called) for l, c in zip(table["drum_length"], table["contrast"])]
+    table.loc[table["is_control"], ["ratio", "ci_low", "ci_high", "p_value", "p_adjusted"]] = math.nan
+    table.loc[table["is_control"], "called"] = False
+    return table
 
 
 # ---- the planner -------------------------------------------------------------------------------
@@ -518,14 +554,17 @@ def band_suffix(st) -> str:
     return BAND_CONVENTIONS[st.band_convention][0]
 
 
-def write_cell_table(metrics_paths, out_csv, st):
-    """The cell table (``cell_table``) of the runs' metrics.json files, written atomically."""
+def write_cell_table(metrics_paths, out_csv, st, run_files=None):
+    """The cell table (``cell_table``) of the runs' metrics.json files, written atomically;
+    ``run_files`` (the runs' cs.nc, in the order of ``metrics_paths``): the study-wide test."""
     import json
 
     from ..atomic import writing
 
     s = settings(st.spec)
-    table = cell_table([json.loads(Path(p).read_text()) for p in metrics_paths], s["call_level"], band_suffix(st))
+    metrics = [json.loads(Path(p).read_text()) for p in metrics_paths]
+    files = {m["run_id"]: f for m, f in zip(metrics, run_files)} if run_files else None
+    table = cell_table(metrics, s["call_level"], band_suffix(st), files)
     with writing(out_csv) as tmp:
         table.to_csv(tmp, index=False, float_format="%.6g")
     print(f"{len(table)} cells from {len(metrics_paths)} runs; {int(table['called'].sum())} with p_adjusted <= "

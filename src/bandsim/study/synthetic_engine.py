@@ -139,11 +139,13 @@ def light_metrics(ds, m: dict) -> dict:
                 n_l_bands=(n + 1) // 2)
 
 
-def run_adaptive(st, metrics_fn=None) -> dict:
+def run_adaptive(st, metrics_fn=None, run_dir=None) -> dict:
     """An adaptive Study ``st`` run round by round in this process on the synthetic engine, with
     the workflow's own functions (start_round, cell_table, plan_round): {plans, table (the cell
     table after the last round with runs), metrics (run id -> metrics)}. ``metrics_fn(ds)``: the
-    per-run analysis (default bandsim.analysis.analyze_dataset)."""
+    per-run analysis (default bandsim.analysis.analyze_dataset). ``run_dir``: a folder to keep
+    the run files in, and then the calls of the study-wide test that reads them (as the
+    workflow's cell table); None: the test on the metrics' band powers."""
     from . import adaptive as ad
     from .design import axes_run
 
@@ -151,13 +153,18 @@ def run_adaptive(st, metrics_fn=None) -> dict:
         from ..analysis import analyze_dataset as metrics_fn
     s, m = ad.settings(st.spec), phase_map(st.spec.get("synthetic_engine"))
     cost, _ = ad.run_cost(st)
-    plans, metrics = [ad.start_round(st.spec)], {}
+    plans, metrics, files = [ad.start_round(st.spec)], {}, {}
     while True:
         for r in plans[-1]["runs"]:
             if r["run_id"] not in metrics:
                 run = axes_run(st.spec, {"drum_length": r["drum_length"], "contrast": r["contrast"]}, r["seed"])
-                metrics[r["run_id"]] = dict(metrics_fn(synthetic_dataset(run.config, m)), axes=run.axes)
-        table = ad.cell_table(list(metrics.values()), s["call_level"], ad.band_suffix(st))
+                ds = synthetic_dataset(run.config, m)
+                metrics[r["run_id"]] = dict(metrics_fn(ds), axes=run.axes, run_id=run.id)
+                if run_dir is not None:
+                    files[run.id] = Path(run_dir) / f"{run.id}.nc"
+                    ds.to_netcdf(files[run.id])
+        table = ad.cell_table(list(metrics.values()), s["call_level"], ad.band_suffix(st),
+                              files if run_dir is not None else None)
         plan = ad.plan_round(table, plans, s, cost, len(plans))
         plans.append(plan)
         if plan["stop"]:
