@@ -215,6 +215,13 @@ def test_round_file_round_trip_and_a_broken_edit(tmp_path):
         ad.read_round(path)
 
 
+def test_round_files_end_at_the_first_stop(tmp_path):
+    stop = dict(round=2, runs=[], stop={"reason": "budget", "text": "t"})
+    for k, plan in ((1, dict(round=1, runs=[], stop=None)), (2, stop), (3, dict(round=3, runs=[], stop=None))):
+        ad.write_round(ad.round_path(tmp_path, k), plan)
+    assert [p.name for p in ad.round_files(tmp_path)] == ["round_1.yaml", "round_2.yaml"]
+
+
 def test_study_sees_the_runs_of_its_round_files(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     st = _study(tmp_path)

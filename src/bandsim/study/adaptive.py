@@ -111,12 +111,20 @@ def round_path(results, k: int) -> Path:
 
 
 def round_files(results) -> list[Path]:
-    """The round files present, by round number."""
+    """The study's round files, by round number: round 0, 1, ... as long as they follow one
+    another, up to the first that says stop (a later file, left from before a round was planned
+    again, is not the study's)."""
     folder = rounds_dir(results)
     if not folder.is_dir():
         return []
-    found = [(int(m.group(1)), p) for p in folder.iterdir() if (m := ROUND_PATTERN.fullmatch(p.name))]
-    return [p for _, p in sorted(found)]
+    found = dict((int(m.group(1)), p) for p in folder.iterdir() if (m := ROUND_PATTERN.fullmatch(p.name)))
+    out, k = [], 0 if 0 in found else 1
+    while k in found:
+        out.append(found[k])
+        if k > 0 and read_round(found[k]).get("stop"):
+            break
+        k += 1
+    return out
 
 
 def read_round(path) -> dict:
