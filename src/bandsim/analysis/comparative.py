@@ -30,7 +30,7 @@ names through three components of each run, each a band-limited variance at ``pe
 * ``halves``: the partial Delta_seg halves (breathing of the halves; ``halves_band_variance``);
 * ``position``: the interior bands' centres (translation: an L-band moving at constant width);
 * ``width``: the interior bands' widths (an S-band breathing at a fixed position)
-  (``spectra.band_motion_variance``).
+  (both from ``spectra.motion_series``).
 
 Why descriptors rather than the c_s(z, t) power at the bands' wavenumbers: the counting noise
 of c_s is white over every (f, k) cell and a band edge's motion puts its power into a few
@@ -42,10 +42,10 @@ Error model, per component: y = ln P + s^2 / 2 with the run's own sampling varia
 s^2 = var ln P from its spectra and cross-spectra (``spectra.joint_band_variance``: the
 spectrum's shape, the Hann bins' overlap and the correlation between the component's series,
 e.g. two bands sharing an edge, all counted), plus a between-seed variance tau^2. The default
-band is 2-5 rev, not 2-10: with 6-rev Welch segments the 10-6 rev part falls in the lowest bin,
-which the 6-rev detrend and the segments do not resolve; measured on still fields, its estimate
-varies 1.2 (white) to 1.8 (red edge noise) times more than its spectrum predicts, while at 2-5
-rev the prediction is within 10 % (docs/analysis.md). tau^2 is the
+band is 2-5 rev, not 2-10: with 6-rev Welch segments the 6-10 rev part falls in the lowest bin,
+which the 6-rev detrend and the segments do not resolve. Against the exact variance of a
+Gaussian series' band power, the predicted one is 0.95-1.02 of it at 2-5 rev and 0.62-0.80 at
+2-10 rev (tests/test_comparative.py, docs/analysis.md). tau^2 is the
 method-of-moments (DerSimonian-Laird) estimate pooled over every cell given, controls included:
 Q = sum over cells of sum_i w_i (y_i - ybar_w)^2 with w = 1/s^2, tau^2 = max(0, (Q - df) / C),
 df = sum (n_cell - 1), C = sum (sum w - sum w^2 / sum w). A cell's d = mean y (contrast runs) -
@@ -66,12 +66,12 @@ import numpy as np
 import xarray as xr
 from scipy import special, stats
 
-from .spectra import band_key, cs_spectrum_2d, halves_band_variance, joint_band_variance, motion_series
 from .oscillation import analysis_window
+from .spectra import band_key, cs_spectrum_2d, halves_band_variance, joint_band_variance, motion_series
 from .timeline import pre_merging_window
 
-__all__ = ["SIGNIFICANCE", "COMPONENTS", "DEFAULT_TAU2", "band_power", "common_window", "comparative_oscillation", "ratio_spectrum",
-           "run_components", "pooled_tau2", "comparative_test", "study_comparative"]
+__all__ = ["SIGNIFICANCE", "COMPONENTS", "DEFAULT_TAU2", "band_power", "common_window", "comparative_oscillation",
+           "ratio_spectrum", "run_components", "pooled_tau2", "comparative_test", "study_comparative"]
 
 SIGNIFICANCE = 0.01
 _BAND_KEY = re.compile(r"delta_seg_halves_variance_(\d+(?:p\d+)?_\d+(?:p\d+)?rev)")
@@ -337,7 +337,7 @@ def study_comparative(cells: Mapping, controls: Mapping, run_components_by_id: M
 
     if correction not in ("holm", "fdr_bh"):
         raise ValueError(f"correction = {correction!r}; allowed: 'holm', 'fdr_bh'")
-    logs = {r: _logs([comp])for r, comp in run_components_by_id.items()}
+    logs = {r: _logs([comp]) for r, comp in run_components_by_id.items()}
     tau2 = {c: pooled_tau2([[logs[r][c][0] for r in ids] for ids in cells.values()]) for c in COMPONENTS}
     out = {k: comparative_test([run_components_by_id[r] for r in cells[k]],
                                [run_components_by_id[r] for r in ids], tau2=tau2)

@@ -22,6 +22,9 @@ The partial functions are the paper's (``delta_seg_left_paper``, ``delta_seg_rig
 divided by l). The measure of the halves (``halves_band_variance``) is the mean of the two
 halves' band-limited variances. ``cs_spectrum_2d`` is the (frequency, wavenumber) spectrum of
 the space-time field c_s(z, t) with the same detrend and segments, for the comparative test.
+``motion_series`` gives the comparative test's series (the halves, the interior bands' centres
+and widths) and ``joint_band_variance`` the band power of a group of series with the variance
+of its logarithm from their spectra and cross-spectra.
 """
 
 from __future__ import annotations
