@@ -97,12 +97,25 @@ def test_a_ten_percent_error_in_the_variance_breaks_the_calibration(exact_ratios
     assert any(not TOLERANCE[0] <= scale * r <= TOLERANCE[1] for r in exact_ratios.values())
 
 
-def test_a_coherent_motion_has_more_variance_than_the_model_says():
+# Under a moving field's series the model is low: measured model / exact = 0.647; the window
+# (0.60, 0.70) is again narrower than 10 % (x 0.9: 0.58, x 1.1: 0.71 fall outside it).
+MOTION_WINDOW = (0.60, 0.70)
+
+
+@pytest.fixture(scope="module")
+def motion_ratio():
+    return _exact_over_model([[_ar2(N_LONG) + _ar1(N_LONG, 1.0)]], N_LONG)
+
+
+@pytest.mark.parametrize("scale", [0.9, 1.0, 1.1])
+def test_a_coherent_motion_has_more_variance_than_the_model_says(motion_ratio, scale):
     """Under a narrow-band motion (AR(2), period 3.5 rev, Q 3, over red noise of equal power) the
     ordinates of neighbouring bins and segments move together: the model's variance is some 35 %
-    low (model / exact 0.65). The null, still fields, is what sets the false calls, and it is
-    calibrated; a called cell's interval is then too narrow (docs/analysis.md)."""
-    assert 0.55 < _exact_over_model([[_ar2(N_LONG) + _ar1(N_LONG, 1.0)]], N_LONG) < 0.75
+    low. The null, still fields, is what sets the false calls, and it is calibrated; a called
+    cell's interval is then too narrow (docs/analysis.md). Scaled by 0.9 or 1.1 the model leaves
+    the window."""
+    inside = MOTION_WINDOW[0] < scale * motion_ratio < MOTION_WINDOW[1]
+    assert inside == (scale == 1.0), (scale, motion_ratio)
 
 
 def test_the_2_to_10_rev_band_is_not_calibrated():

@@ -44,11 +44,11 @@ METRIC_KEYS = {
     "mu_ll", "contrast", "params", "analysis", "run_id", "axes", "wall_time_s",
     "particle_steps_per_s", "steps", "dt", "threads",
 }
-PHASE_OSC_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs", "n_oscillating", "measure", "is_control",
-                     "over_threshold",
+PHASE_OSC_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs", "n_oscillating", "fraction_oscillating",
+                     "median_period_rotations", "measure", "is_control", "over_threshold",
                      "over_threshold_low", "over_threshold_high", "over_threshold_by_seed", "above_threshold",
-                     "p_value", "median_period_rotations", "window_from_rev_min", "window_from_rev_max",
-                     "window_to_rev_min", "window_to_rev_max"]
+                     "ratio", "ci_low", "ci_high", "p_value", "p_adjusted", "called", "component",
+                     "window_from_rev_min", "window_from_rev_max", "window_to_rev_min", "window_to_rev_max"]
 PHASE_BAND_COLUMNS = ["drum_length", "contrast", "n_seeds", "n_runs"] + [
     f"n_{s}_bands_{q}" for s in ("s", "l") for q in ("by_seed", "mode", "min", "max")] + [
     "final_from_rev_min", "final_to_rev_max"]
