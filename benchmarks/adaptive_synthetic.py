@@ -1,7 +1,7 @@
 """The adaptive study on the synthetic engine (docs/study.md, "Adaptive studies"): its boundaries
 against the known map, its runs against the fixed grid, and the false-call rate of its repeated looks.
 
-    python docs/data/adaptive_synthetic.py [--replicates N] [--no-main] [--no-null] [--plot-only] [--study-wide]
+    python benchmarks/adaptive_synthetic.py [--replicates N] [--no-main] [--no-null] [--plot-only] [--study-wide]
     (writes docs/data/adaptive_synthetic/; the main study ~2 min of one core, 60 null replicates ~10 min)
 
 1. config/adaptive_synthetic.yaml run round by round in this process (bandsim.study.synthetic_engine.
