@@ -31,8 +31,8 @@ from bandsim.study import adaptive as ad
 from bandsim.study import synthetic_engine as se
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[1]
-OUT = HERE / "adaptive_synthetic"
+ROOT = HERE.parent
+OUT = ROOT / "docs" / "data" / "adaptive_synthetic"  # its kept outputs
 REPLICATES = 60
 NULL_MAP = {"c_star": [[0.2, 0.01], [0.4, 0.01]],  # below every contrast of the study: no cell oscillates
             "band_steps": [1.0, 2.0]}  # and 3 bands at every length: only the looks' seeds are added
