@@ -696,7 +696,7 @@ def plot_descriptors(series, spectra, path, title: str | None = None, periods=(2
     band_cols = [c for c in series.columns if c.startswith("band") and c.endswith("_centre_m")]
     ax = fig.add_subplot(2, 2, 1)
     for h, colour in (("left", "tab:blue"), ("right", "tab:red")):
-        ax.plot(r, series[f"delta_seg_{h}"], color=colour, lw=0.8, label=rf"$\Delta^{{seg}}_{{{h}}}$ (1/l)")
+        ax.plot(r, series[f"delta_seg_{h}_paper"], color=colour, lw=0.8, label=rf"$\Delta^{{seg}}_{{{h}}}$ (1/l)")
     ax.set_xlabel("time (revolutions)")
     ax.set_ylabel(r"partial $\Delta^{seg}$ (dimensionless)")
     ax.legend(fontsize=8)

@@ -329,7 +329,7 @@ def motion_series(ds, window=None, min_width: int = 2, level: float = 0.01, max_
     names = sorted({c.rsplit("_", 2)[0] for c in series.columns if c.startswith("band")},
                    key=lambda n: int(n[4:].split("_")[0]))
     ok = [n for n in names[1:-1] if np.mean(~np.isfinite(series[f"{n}_centre_m"].to_numpy(float))) <= max_lost]
-    return step, {"halves": [series["delta_seg_left"].to_numpy(float), series["delta_seg_right"].to_numpy(float)],
+    return step, {"halves": [series["delta_seg_left_paper"].to_numpy(float), series["delta_seg_right_paper"].to_numpy(float)],
                   "position": [series[f"{n}_centre_m"].to_numpy(float) for n in ok],
                   "width": [series[f"{n}_width_m"].to_numpy(float) for n in ok]}
 
