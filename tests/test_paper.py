@@ -107,7 +107,14 @@ def test_verdicts_follow_the_measures(claims_today):
     record, _ = claims_today
     merging = {r: json.loads((KEPT / "reproduce" / f"merging_{r}.json").read_text()) for r in reproduction.RUNS}
     v = reproduction.verdicts(record, merging)
-    assert (v["3"], v["4"], v["5a_B"], v["5a_C"], v["6"]) == (True, False, True, False, True)
+    # C is not called by the 1 % test but by the comparative test against B (its halves)
+    assert not record["C"]["oscillating"] and record["C"]["against_B"]["combined"]["significant"]
+    assert (v["3"], v["4"], v["5a_B"], v["5a_C"], v["5c_translation"], v["6"]) == (True, False, True, True, False, True)
+    assert "by the paper's comparison, not by the 1 % test" in reproduction.claims_table(record, merging)
+    uncalled = {**record, "C": {**record["C"], "against_B": {**record["C"]["against_B"],
+                                                             "combined": {"p_value": 0.5, "significant": False,
+                                                                          "component": None}}}}
+    assert not reproduction.verdicts(uncalled, merging)["5a_C"]
     flipped = {**record, "C": {**record["C"], "oscillating": True, "cap_layer_left": "S"}}
     v2 = reproduction.verdicts(flipped, merging)
     assert v2["5a_C"] and not v2["4"]  # one S cap layer is not both

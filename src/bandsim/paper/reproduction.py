@@ -16,6 +16,7 @@ import pandas as pd
 
 from ..analysis import (analyze_dataset, band_count_timeline, delta_seg_series, merging_shares,
                         pre_merging_window, radial_core_series)
+from ..analysis.comparative import COMPONENTS, comparative_test
 from ..analysis.merging import has_snapshots
 from ..atomic import write_text
 from .text import band_counts, pct, signed, signed_span
@@ -87,6 +88,20 @@ def run_claims(ds, window=None) -> dict:
     return out
 
 
+def comparison(contrast, control) -> dict:
+    """The study's comparative test (``analysis.comparative.comparative_test``, the default study's
+    between-seed variances) of one contrast run against its equal-friction control, each over its
+    own window before merging: per component (halves, band positions, band widths) the power ratio,
+    its 95 % interval, the raw p and whether it is significant; the combined call (Holm over the
+    components)."""
+    t = comparative_test([contrast], [control])
+    keys = ("ratio", "ci_low", "ci_high", "p_value", "significant")
+    out = {c: {k: t[c][k] for k in keys} for c in COMPONENTS}
+    out["combined"] = {k: t["combined"][k] for k in ("p_value", "significant", "component")}
+    out["periods_rev"] = t["periods_rev"]
+    return out
+
+
 def merging(ds) -> dict | None:
     """The merging shares (``merging_shares``) from ``MERGING_T0`` (half the run if shorter) to the
     last snapshot; None for a file without snapshots."""
@@ -105,6 +120,7 @@ def compute(folders, out: Path, figures: Path | None = None) -> dict:
 
     ds = {r: open_run(r, folders) for r in RUNS}
     claims = {r: run_claims(d) for r, d in ds.items()}
+    claims["C"]["against_B"] = comparison(ds["C"], ds["B"])  # the paper's own test: C against its control
     for r, d in ds.items():
         shares = merging(d)
         if shares is not None:
@@ -212,9 +228,11 @@ def verdicts(claims: dict, merging_shares_: dict) -> dict:
                  and 40 <= c["first_2L1S_after_rev"] <= 110
                  and band_counts(c["n_l_bands_paper"], c["n_s_bands_paper"]) == "2 L + 1 S" for c in (B, C)),
         "4": all(c[f"cap_layer_{s}"] == "S" for c in (B, C) for s in ("left", "right")),
-        "5a_B": not B["oscillating"], "5a_C": bool(C["oscillating"]),
+        "5a_B": not B["oscillating"],
+        "5a_C": bool(C["oscillating"] or C["against_B"]["combined"]["significant"]),
         "5b": bool(C["halves_out_of_phase"]),
         "5c": any(C[k] is not None for k in ("l_band_position_amplitude_m", "s_band_width_amplitude_m")),
+        "5c_translation": bool(C["against_B"]["position"]["significant"] and not C["against_B"]["width"]["significant"]),
         "6": all(_merging_text(merging_shares_[r])[1] for r in RUNS),
     }
 
@@ -284,13 +302,27 @@ def claims_table(claims: dict, merging_shares_: dict) -> str:
         call = "oscillating" if c["oscillating"] else "not oscillating"
         return (f"**{r}** strength {c['oscillation_strength']:.1f} against the 1 % threshold "
                 f"{c['oscillation_threshold']:.1f} ({c['window_from_rev']:g}–{c['window_to_rev']:g} rev): {call}")
-    verdict = ("**B agrees; C agrees**" if v["5a_C"] else "**B agrees; C disagrees**: no oscillation measurable") \
+    cmp_ = C["against_B"]
+
+    def comp(name):
+        t = cmp_[name]
+        if t["ratio"] is None:
+            return f"{name}: no value"
+        return (f"{name} {t['ratio']:.1f}× (95 %: {t['ci_low']:.1f}–{t['ci_high']:.1f}, p = {t['p_value']:.2g}"
+                + (", significant)" if t["significant"] else ")"))
+    by_comparison = cmp_["combined"]["significant"] and not C["oscillating"]
+    verdict = ("**B agrees; C agrees**" + (" by the paper's comparison, not by the 1 % test" if by_comparison else "")
+               if v["5a_C"] else "**B agrees; C disagrees**: no oscillation measurable") \
         if v["5a_B"] else "**B disagrees**"
     rows.append((
         "5a", "no oscillation with equal friction (B), oscillation with μ_SS ≠ μ_LL (C): 2-D Fourier "
         "transform of c_s(z, t) before merging",
         "window from the first band pattern to each run's first merging: " + "; ".join(osc(r, c) for r, c in claims.items())
-        + ". What the test finds at this size: the detection tables of [docs/validation.md](validation.md).",
+        + ". What the test finds at this size: the detection tables of [docs/validation.md](validation.md). "
+        + f"The comparative test, C's power at periods of {cmp_['periods_rev'][0]:g}–{cmp_['periods_rev'][1]:g} rev "
+        + "against B's ([docs/analysis.md](analysis.md)): " + "; ".join(comp(c) for c in COMPONENTS)
+        + f"; combined (Holm over the three) p = {cmp_['combined']['p_value']:.2g}: "
+        + ("**called**" if cmp_["combined"]["significant"] else "not called"),
         verdict))
     # 5b: the halves
     rows.append((
@@ -312,8 +344,15 @@ def claims_table(claims: dict, merging_shares_: dict) -> str:
         + ", ".join(f"{1e3 * b['centre_rms_m']:.1f} mm rms (width {1e3 * b['width_rms_m']:.1f} mm rms)" for b in inner_l)
         + ", the S-bands' widths by " + " and ".join(f"{1e3 * b['width_rms_m']:.1f} mm rms" for b in inner_s)
         + " (centres " + " and ".join(f"{1e3 * b['centre_rms_m']:.1f} mm" for b in inner_s) + ")"
-        + (", drifting on the way to the merging" if not periodic else ""),
-        "**disagrees** (drift toward the merging, no oscillation)" if not periodic else "**see the values**"))
+        + (", drifting on the way to the merging" if not periodic else "")
+        + ". By the comparative test against B: band positions " + comp("position").split(" ", 1)[1]
+        + ", band widths " + comp("width").split(" ", 1)[1]
+        + (": the L-bands translate at constant width" if v["5c_translation"]
+           else ": translation at constant width not established"),
+        ("**agrees** (translation at constant width, by the comparative test)" if v["5c_translation"]
+         else "**not shown**: neither the band positions nor the widths of C move more than B's at 1 %"
+         if not (cmp_["position"]["significant"] or cmp_["width"]["significant"])
+         else "**disagrees**: the widths move too")))
     # 6: merging
     texts = {r: _merging_text(merging_shares_[r]) for r in RUNS}
     rows.append((
