@@ -25,6 +25,7 @@ TINY = {
 }
 
 
+@pytest.mark.slow  # ~100 s on 2 cores: the accuracy workflow end to end (pytest -m slow tests/test_accuracy.py)
 @NEEDS_SNAKEMAKE
 def test_accuracy_target_on_reduced_setting(tmp_path):
     root = copy_workflow(tmp_path / "acc")
