@@ -7,7 +7,8 @@ results (``runs/<id>/cs.nc``, with particle snapshots) and kept files (``<id>.nc
 maps and merging shares kept beside them: docs/data/reproduce*, explicit_slice). Kinds:
 
 * ``claims``: runs B and C against the paper's claims (``reproduction``): claims.json, the merging
-  shares merging_<run>.json (from files with snapshots), claims.md (the claims table);
+  shares merging_<run>.json (from files with snapshots), claims.md (the claims table); where a
+  run file of A is found too, A's claims (``run_a``): claims_A.json and their rows in claims.md;
 * ``experiments``: the oscillation experiments (``experiments``): experiments.json, experiments.md;
 * ``seeds``: the three seeds (``seeds``; the experiments' measures first): seeds.json, seeds.md;
 * ``slice``: the thin-slice test of the friction law (``explicit_slice``): slice.json, slice.md;
@@ -21,7 +22,7 @@ import json
 from pathlib import Path
 
 from ..atomic import write_text
-from . import KINDS, experiments, explicit_slice, reproduction, seeds
+from . import KINDS, experiments, explicit_slice, reproduction, run_a, seeds
 
 
 def _kept(name: str, folders) -> dict | None:
@@ -50,6 +51,11 @@ def make(kind: str, folders, out, figures=None, tables: bool = True) -> dict:
         table = (reproduction.claims_table(record, merging) if None not in merging.values()
                  else "*(no merging shares: the table needs run files with snapshots)*")
         text = "# The paper's claims, runs B and C\n\n" + table
+        if experiments.find_run("A", folders) is not None:
+            a = run_a.a_claims(experiments.open_run("A", folders))
+            write_text(out / "claims_A.json", json.dumps(a, indent=2, default=float) + "\n")
+            text += "\n\n# Run A\n\n" + run_a.claims_table(a)
+            record = {**record, "A": a}
     elif kind == "experiments":
         record = experiments.compute(folders, out, figures)
         text = "# The oscillation experiments\n\n" + experiments.experiments_table(record)
