@@ -6,8 +6,8 @@
 # gamma_t, rotation 0.5 rev/s); what the paper states is repeated here to be explicit.
 #
 # Cost (bandsim.study.estimate_resources at 6e6 particle-steps/s per thread, safety factor 2):
-#   A: 46,400 S + 5,800 L = 52,200 grains, 300 rev = 1.51e7 steps at dt = t_c/30 = 3.98e-5 s:
-#      7.9e11 particle-steps, ~4.6 h on 8 threads (runtime asked: 548 min), 1245 MB
+#   A: 46,400 S + 5,800 L = 52,200 grains, 200 rev = 3.35e6 steps at dt = t_c/10 = 1.2e-4 s:
+#      1.75e11 particle-steps, ~1 h on 8 threads (runtime asked: 122 min), 1245 MB
 #   B, C: 11,600 S + 1,450 L = 13,050 grains, 1.97e11 particle-steps each, ~2.3 h on 4 threads
 #      (runtime asked: 274 min), 1057 MB
 # The overlap bound is derived from the drum (max_overlap: null -> 0.62 of R_S here).
@@ -32,6 +32,12 @@ run:
 
 runs:
   A:                        # ~52,000 grains, l = 160 cm, every mu = 0.5
+    # at the study's dt, t_c/10 (docs/accuracy.md: contact errors < 1 %, the drum's statistics
+    # unchanged at this radius), 3x cheaper than the paper's t_c/30; 200 rev, the length of the
+    # paper's Fig. 1a; snapshots every 25 rev for the merging events (bandsim.paper.run_a)
+    dt_fraction: 10
+    revolutions: 200
+    snapshot_revolutions: [0, 25, 50, 75, 100, 125, 150, 175, 200]
     drum_length: 1.60
     mu_ss: 0.5
     mu_ll: 0.5

@@ -64,7 +64,10 @@ def test_paper_runs_dry_run_with_cluster_resources(tmp_path):
     assert 50_000 <= grains["A"] <= 54_000 and 12_500 <= grains["B"] == grains["C"] <= 13_500
     a, b, c = (st.runs[r].run_config for r in st.ids)
     assert (a.drum_length, b.drum_length, c.drum_length) == (1.6, 0.4, 0.4)
-    assert a.resolved.drum_radius == b.resolved.drum_radius == 0.096 and a.fill_fraction == 0.2 and a.dt_fraction == 30 and a.sample_every_rev == 0.1
+    assert a.resolved.drum_radius == b.resolved.drum_radius == 0.096 and a.fill_fraction == 0.2 and a.sample_every_rev == 0.1
+    # A at the study's dt (t_c/10) for 200 rev with snapshots every 25 rev; B and C at the paper's t_c/30
+    assert (a.dt_fraction, b.dt_fraction, c.dt_fraction) == (10, 30, 30) and a.revolutions >= 200
+    assert list(a.snapshot_revolutions) == list(range(0, 201, 25))
     assert {a.mu_ss, a.mu_ll, a.resolved.mu_sl, a.mu_sw, a.mu_lw} == {0.5}
     assert {b.mu_ss, b.mu_ll, b.resolved.mu_sl, b.mu_sw, b.mu_lw} == {0.6}
     assert (c.mu_ss, c.mu_ll, c.resolved.mu_sl, c.mu_sw, c.mu_lw, c.seed) == (0.3, 0.6, pytest.approx(0.45), 0.5, 0.5, b.seed)
@@ -79,7 +82,7 @@ def test_paper_runs_dry_run_with_cluster_resources(tmp_path):
             resources = re.search(r"resources: (.*)", block).group(1)
             assert f"runtime={est['runtime_min']}" in resources and f"mem_mb={est['mem_mb']}" in resources
             assert re.search(rf"threads: {run.threads}\b", block), block
-    assert st.estimate("A")["runtime_min"] > st.estimate("B")["runtime_min"] > 60  # a cluster's job
+    assert min(st.estimate(r)["runtime_min"] for r in st.ids) > 60  # a cluster's jobs
     assert not (root / "results").exists()
 
 
