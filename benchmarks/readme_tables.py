@@ -3,7 +3,9 @@
     python benchmarks/readme_tables.py OUT_DIR      # prints them
 
 OUT_DIR holds peer_benchmark.json, throughput.json ({"throughput": rows, "profiles": profiles}) and,
-when the earlier engine was timed too, throughput_before.json in the same form. A folder of the
+when the earlier engine was timed too, throughput_before.json in the same form; throughput_tc10.json
+(the same at dt = t_c/10, with repeats) and lammps_best.json (benchmarks/lammps/lammps_best.py) where
+they were measured. A folder of the
 older layout, with the earlier engine's profiles alone as profile_before_<grains>.json, gives the
 profile's "before" columns from those and no before/after table. bandsim docs (make docs) writes these
 tables into docs/speed.md (``doc_tables``) from docs/data/speed/.
@@ -32,13 +34,22 @@ def peer_table(peer: dict) -> str:
     return "\n".join(lines)
 
 
+def _with_spread(value: float, values, fmt: str) -> str:
+    """``value`` in ``fmt``, and the range of ``values`` (the repeats) in brackets when there are several."""
+    text = format(value, fmt)
+    if values and len(values) > 1:
+        text += f" ({format(min(values), fmt)}–{format(max(values), fmt)})"
+    return text
+
+
 def throughput_table(rows: list[dict]) -> str:
     lines = ["| grains | threads | wall (s) | particle-steps/s | ns per particle-step × threads | speed-up 1 → 2 threads | bytes per grain |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         cost = 1e9 * r["threads"] / r["particle_steps_per_s"]
         up = f"{r['speedup_vs_first']:.2f}" if r["threads"] > 1 else ""
-        lines.append(f"| {r['n_grains']:,} | {r['threads']} | {r['wall_s']:.2f} | {r['particle_steps_per_s']:.3g} | "
+        lines.append(f"| {r['n_grains']:,} | {r['threads']} | {r['wall_s']:.2f} | "
+                     f"{_with_spread(r['particle_steps_per_s'], r.get('repeats_particle_steps_per_s'), '.3g')} | "
                      f"{cost:.1f} | {up} | {r['memory_bytes_per_grain']:.0f} |")
     return "\n".join(lines)
 
@@ -64,11 +75,18 @@ def profile_table(after: list[dict], before: list[dict], threads: int = 1) -> st
     def cells(key, fmt):
         return " | ".join(fmt(p) if key(p) is not None else "" for _, p in cols)
 
+    def cell(r):
+        return _with_spread(r["ns_per_grain_step"], r.get("ns_range"), ".1f")
+
     for part in names:
         lines.append(f"| {part} | " + " | ".join(
-            next((f"{r['ns_per_grain_step']:.1f}" for r in p["parts"] if r["part"] == part), "") for _, p in cols) + " |")
-    lines.append("| **sum of the parts** | " + " | ".join(f"**{p['parts_ns_per_grain_step']:.1f}**" for _, p in cols) + " |")
-    lines.append("| **measured step** | " + " | ".join(f"**{p['measured_ns_per_grain_step']:.1f}**" for _, p in cols) + " |")
+            next((cell(r) for r in p["parts"] if r["part"] == part), "") for _, p in cols) + " |")
+    lines.append("| **sum of the parts** | " + " | ".join(
+        f"**{_with_spread(p['parts_ns_per_grain_step'], p.get('repeats_parts_ns_per_grain_step'), '.1f')}**"
+        for _, p in cols) + " |")
+    lines.append("| **measured step** | " + " | ".join(
+        f"**{_with_spread(p['measured_ns_per_grain_step'], p.get('repeats_measured_ns_per_grain_step'), '.1f')}**"
+        for _, p in cols) + " |")
     probes = []
     for _, p in cols:
         for r in p.get("probes", []):
@@ -76,7 +94,7 @@ def profile_table(after: list[dict], before: list[dict], threads: int = 1) -> st
                 probes.append(r["part"])
     for part in probes:
         lines.append(f"| {part} | " + " | ".join(
-            next((f"{r['ns_per_grain_step']:.1f}" for r in p.get("probes", []) if r["part"] == part), "") for _, p in cols) + " |")
+            next((cell(r) for r in p.get("probes", []) if r["part"] == part), "") for _, p in cols) + " |")
     lines.append("| rebuild every (steps) | " + " | ".join(f"{p['rebuild_interval_steps']:.1f}" for _, p in cols) + " |")
     if any("neighbour_slots_per_grain" in p for _, p in cols):
         lines.append("| list slots per grain | " + " | ".join(f"{p['neighbour_slots_per_grain']:.2f}"
@@ -105,6 +123,62 @@ def speedup_table(after: list[dict], before: list[dict]) -> str:
     return "\n".join(lines)
 
 
+LAMMPS_STAGES = ("Pair", "Neigh", "Modify", "Comm", "Other")
+SETUP_TEXT = {
+    "bandsim": "bandsim",
+    "bandsim_2x1_side_by_side": "bandsim, two single-thread runs at once (sum)",
+    "region_skin0.4": "LAMMPS, region walls, skin 0.4 R_S (the peer benchmark's)",
+    "region_skin0.8": "LAMMPS, region walls, skin 0.8 R_S",
+    "region_skin1.2": "LAMMPS, region walls, skin 1.2 R_S",
+    "wallgran": "LAMMPS, fix wall/gran primitives at rest (timing only)",
+    "granhooke": "LAMMPS, pair gran/hooke (timing only)",
+}
+
+
+def lammps_best_table(best: dict) -> str:
+    """Every set-up of benchmarks/lammps/lammps_best.py, per core count: median and range of the
+    repeats, steps between rebuilds, LAMMPS's stages in ns per grain-step per rank, and bandsim's
+    rate over the set-up's."""
+    rows = best["rows"]
+    bs = {r["cores"]: r["median"] for r in rows if r["setup"] == "bandsim"}
+    lines = ["| set-up | cores | particle-steps/s | steps per rebuild | " + " | ".join(LAMMPS_STAGES)
+             + " (ns per grain-step per rank) | bandsim / this |", "| --- |" + " --- |" * (4 + len(LAMMPS_STAGES))]
+    for r in sorted(rows, key=lambda r: (r["cores"], list(SETUP_TEXT).index(r["setup"]) if r["setup"] in SETUP_TEXT else 99)):
+        ns = r.get("ns_per_grain_step_per_rank")
+        stages = " | ".join(f"{ns[k]:.0f}" for k in LAMMPS_STAGES) if ns else " | ".join("" for _ in LAMMPS_STAGES)
+        spr = f"{r['steps_per_rebuild']:.1f}" if r.get("steps_per_rebuild") else ""
+        ratio = "" if r["setup"].startswith("bandsim") or r["cores"] not in bs else f"{bs[r['cores']] / r['median']:.2f}"
+        lines.append(f"| {SETUP_TEXT.get(r['setup'], r['setup'])} | {r['cores']} | {r['median']:.3g} "
+                     f"({r['low']:.3g}–{r['high']:.3g}) | {spr} | {stages} | {ratio} |")
+    return "\n".join(lines)
+
+
+# bandsim's profile parts grouped as LAMMPS's stages (one thread)
+BANDSIM_AS_LAMMPS = {"Pair": ("pair pass",), "Neigh": ("rebuild",), "Modify": ("walls", "kick-drift"),
+                     "Other": ("sampling",)}
+
+
+def stages_table(best: dict) -> str:
+    """bandsim's stages (its profile on the same bed, one thread, grouped as LAMMPS's) beside
+    LAMMPS's on one rank, ns per grain-step."""
+    prof = best.get("bandsim_profile")
+    one = {r["setup"]: r for r in best["rows"] if r["cores"] == 1 and r.get("ns_per_grain_step_per_rank")}
+    cols = [s for s in ("region_skin0.4", "region_skin0.8", "region_skin1.2", "wallgran", "granhooke") if s in one]
+    lines = ["| stage (ns per grain-step, 1 core) | bandsim |" + "".join(f" {SETUP_TEXT[c].replace('LAMMPS, ', 'LAMMPS: ')} |"
+                                                                     for c in cols),
+             "| --- | --- |" + " --- |" * len(cols)]
+    for stage in ("Pair", "Neigh", "Modify", "Comm", "Other"):
+        mine = "" if prof is None else sum(r["ns_per_grain_step"] for r in prof["parts"]
+                                           if r["part"].startswith(BANDSIM_AS_LAMMPS.get(stage, ("-",))))
+        mine = f"{mine:.0f}" if mine != "" else ""
+        lines.append(f"| {stage} | {mine} |" + "".join(f" {one[c]['ns_per_grain_step_per_rank'][stage]:.0f} |"
+                                                       for c in cols))
+    total = f"{prof['measured_ns_per_grain_step']:.0f}" if prof else ""
+    lines.append(f"| **measured step** | **{total}** |" + "".join(
+        f" **{one[c]['ns_per_grain_step_per_rank_total']:.0f}** |" for c in cols))
+    return "\n".join(lines)
+
+
 def _split(tp):
     return (tp["throughput"], tp["profiles"]) if isinstance(tp, dict) else (tp, [])
 
@@ -118,8 +192,11 @@ def load(folder: Path) -> dict:
     old_rows, old_profiles = _split(old) if old else ([], [])
     if not old_profiles:
         old_profiles = [json.loads(f.read_text()) for f in sorted(folder.glob("profile_before_*.json"))]
+    tc10 = _load(folder / "throughput_tc10.json")
+    rows10, profiles10 = _split(tc10) if tc10 else ([], [])
     return dict(peer=_load(folder / "peer_benchmark.json"), rows=rows, profiles=profiles,
-                old_rows=old_rows, old_profiles=old_profiles)
+                old_rows=old_rows, old_profiles=old_profiles, rows_tc10=rows10, profiles_tc10=profiles10,
+                lammps_best=_load(folder / "lammps_best.json"))
 
 
 def _missing(what: str) -> str:
@@ -139,6 +216,13 @@ def doc_tables(folder: Path) -> dict:
         tables[name] = (profile_table(d["profiles"], d["old_profiles"], threads)
                         if any(p["threads"] == threads for p in d["profiles"])
                         else _missing(f"a {threads}-thread profile in throughput.json"))
+        tables[f"{name}_tc10"] = (profile_table(d["profiles_tc10"], [], threads)
+                                  if any(p["threads"] == threads for p in d["profiles_tc10"])
+                                  else _missing(f"a {threads}-thread profile in throughput_tc10.json"))
+    tables["throughput_tc10"] = throughput_table(d["rows_tc10"]) if d["rows_tc10"] else _missing("throughput_tc10.json")
+    best = d["lammps_best"]
+    tables["lammps_best"] = lammps_best_table(best) if best else _missing("lammps_best.json")
+    tables["lammps_stages"] = stages_table(best) if best else _missing("lammps_best.json")
     return tables
 
 

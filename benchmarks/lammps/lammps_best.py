@@ -27,7 +27,9 @@ bandsim is timed beside them (``bandsim``, its caps turning, as the region's). E
 runs in its own process, `warmup` steps then `steps` timed steps; repeats interleave every
 set-up and core count. The JSON holds every timing and LAMMPS's per-stage breakdown (Pair,
 Neigh, Comm, Modify = walls and integration, Other) of each, also as ns per grain-step per rank;
-`--profile` adds bandsim's own stage profile (bandsim.bench.profile) on the same bed, one thread.
+`--profile` adds bandsim's own stage profile (bandsim.bench.profile) on the same bed, one thread;
+`--side-by-side` times two single-thread bandsim runs at once beside one two-thread run (how the
+study should use two cores).
 """
 
 from __future__ import annotations
@@ -96,13 +98,22 @@ def bandsim_profile_main(args) -> int:
     return 0
 
 
-def _child(extra: list[str], threads: int) -> dict:
-    cmd = [sys.executable, str(Path(__file__).resolve())] + extra
+def _children(extras: list[list[str]], threads: int) -> list[dict]:
+    """Run each of ``extras`` as a child of this script, all at once; their JSON lines."""
     env = dict(os.environ, NUMBA_NUM_THREADS=str(max(1, threads)))
-    res = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    if res.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed (exit {res.returncode}):\n{res.stderr[-3000:]}")
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    cmds = [[sys.executable, str(Path(__file__).resolve())] + e for e in extras]
+    procs = [subprocess.Popen(c, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env) for c in cmds]
+    out = []
+    for cmd, proc in zip(cmds, procs, strict=True):
+        stdout, stderr = proc.communicate()
+        if proc.returncode != 0:
+            raise RuntimeError(f"{' '.join(cmd)} failed (exit {proc.returncode}):\n{stderr[-3000:]}")
+        out.append(json.loads(stdout.strip().splitlines()[-1]))
+    return out
+
+
+def _child(extra: list[str], threads: int) -> dict:
+    return _children([extra], threads)[0]
 
 
 # ---- the LAMMPS set-ups ------------------------------------------------------------------------
@@ -210,6 +221,8 @@ def main(argv=None) -> int:
                    help="revolutions bandsim turns the settled bed before it is written (default 0.5)")
     p.add_argument("--only", nargs="+", default=None, help="the set-ups to time (default: all)")
     p.add_argument("--profile", action="store_true", help="also bandsim's stage profile (1 thread)")
+    p.add_argument("--side-by-side", action="store_true",
+                   help="with 2 cores, also two single-thread bandsim runs at once (the study's default)")
     p.add_argument("--workdir", default="results/lammps/lammps_best")
     p.add_argument("--json", default="results/lammps/lammps_best.json")
     p.add_argument("--_bed", dest="bed", help=argparse.SUPPRESS)
@@ -253,15 +266,25 @@ def main(argv=None) -> int:
             "--dt-fraction", str(args.dt_fraction), "--flow-rev", str(args.flow_rev)], max(args.cores))
     bed, _, bed_meta = lmpdrum.load_bed(bed_path)
     data_file = lmpdrum.write_data(workdir / "bed.data", bed, cfg, title=f"bandsim flowing bed, {args.grains} grains")
+    def point(threads: int) -> list[str]:
+        return ["--_bandsim-point", "--_bed", str(bed_path), "--_threads", str(threads), "--dt-fraction",
+                str(args.dt_fraction), "--steps", str(args.steps), "--warmup", str(args.warmup)]
+
     timings: dict[tuple[str, int], list[dict]] = {}
     for rep in range(args.repeats):
         for cores in args.cores:
-            t = _child(["--_bandsim-point", "--_bed", str(bed_path), "--_threads", str(cores),
-                        "--dt-fraction", str(args.dt_fraction), "--steps", str(args.steps),
-                        "--warmup", str(args.warmup)], cores)
+            t = _child(point(cores), cores)
             timings.setdefault(("bandsim", cores), []).append(t)
             print(f"  repeat {rep + 1}: {'bandsim':>22} {cores} core(s) {t['particle_steps_per_s']:.3g} p-steps/s",
                   flush=True)
+            if args.side_by_side and cores == 2:
+                # the study's way of using 2 cores: two single-thread runs at once, each timed
+                pair = _children([point(1), point(1)], 1)
+                both = dict(particle_steps_per_s=sum(x["particle_steps_per_s"] for x in pair), runs=pair,
+                            steps_per_rebuild=statistics.mean(x["steps_per_rebuild"] for x in pair))
+                timings.setdefault(("bandsim_2x1_side_by_side", 2), []).append(both)
+                print(f"  repeat {rep + 1}: {'bandsim 2 x 1 thread':>22} 2 core(s) "
+                      + " + ".join(f"{x['particle_steps_per_s']:.3g}" for x in pair) + " p-steps/s", flush=True)
             for name in chosen:
                 transform, skin, _ = all_setups[name]
                 t = lammps_point(cfg, data_file, workdir, name, transform, skin, cores, args.dt_fraction,
@@ -280,13 +303,13 @@ def main(argv=None) -> int:
         report["bandsim_profile"] = _child(["--_bandsim-profile", "--_bed", str(bed_path), "--_threads", "1",
                                             "--dt-fraction", str(args.dt_fraction), "--steps", str(args.steps),
                                             "--warmup", str(args.warmup)], 1)
-    print(f"\n{'set-up':>22} {'cores':>5} {'p-steps/s (median, range)':>34} {'steps/rebuild':>13}  "
+    print(f"\n{'set-up':>26} {'cores':>5} {'p-steps/s (median, range)':>34} {'steps/rebuild':>13}  "
           "ns per grain-step per rank: Pair Neigh Modify Comm Other")
     for r in sorted(rows, key=lambda r: (r["cores"], r["setup"])):
         ns = r.get("ns_per_grain_step_per_rank")
         stages = " ".join(f"{ns[k]:5.0f}" for k in ("Pair", "Neigh", "Modify", "Comm", "Other")) if ns else ""
         spr = f"{r['steps_per_rebuild']:.1f}" if r.get("steps_per_rebuild") else "-"
-        print(f"{r['setup']:>22} {r['cores']:>5} {r['median']:>12.3g} ({r['low']:.3g}-{r['high']:.3g}) "
+        print(f"{r['setup']:>26} {r['cores']:>5} {r['median']:>12.3g} ({r['low']:.3g}-{r['high']:.3g}) "
               f"{spr:>13}  {stages}")
     lmpdrum.atomic_json(args.json, report)
     print(f"\nwritten: {args.json} (decks and logs in {workdir})")
