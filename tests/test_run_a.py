@@ -121,3 +121,18 @@ def test_the_claims_reproduction_adds_a_where_its_file_is(tmp_path):
     text = (out / "claims.md").read_text()
     assert "# Run A" in text and text.count("\n| A") == 6
     assert set(json.loads((out / "claims.json").read_text())) == {"B", "C"}  # A's claims have their own file
+
+
+def test_a_partial_record_is_judged_so_far():
+    # the same run stopped at 80 of 200 rev (complete = 0): A1-A3 "so far", A4 and A5 not judged,
+    # though the complete file's A4 and A5 agree
+    ds = _a_like_run(core_until=66.0)
+    ds = ds.isel(time=ds.rotation.values <= 80.0)
+    ds.attrs["complete"] = 0
+    a = run_a.a_claims(ds)
+    assert a["complete"] is False and a["revolutions"] <= 80.0
+    v = run_a.verdicts(a)
+    assert v["A4"] is None and v["A5"] is None and v["A1"] is False
+    table = run_a.claims_table(a)
+    assert table.startswith("A partial record") and "**disagrees** so far" in table
+    assert run_a.verdicts(run_a.a_claims(_a_like_run(core_until=66.0)))["A5"] is True

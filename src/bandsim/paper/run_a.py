@@ -15,6 +15,10 @@ What the paper says of run A (Figs. 1 and 2, and the merging section), one row e
 ``analyze_dataset``; ``merging_events(ds)`` follows the grains between consecutive snapshots
 (A6). The thresholds that turn a series into a revolution are the module constants below:
 stated here, used by the rows, never tuned to a run.
+
+A partial record (complete = 0: a run stopped before its last revolution, or ``bandsim record`` of a
+run still going) is judged as far as it goes: A1-A3 describe the state at its last sample ("so far"),
+and A4-A5, which need the plateau at the run's end, cannot be judged from it.
 """
 
 from __future__ import annotations
@@ -22,7 +26,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..analysis import analyze_dataset, band_count_timeline, delta_seg_series, merging_shares, radial_core_series
+from ..analysis import (analyze_dataset, band_count_timeline, delta_seg_series, merging_shares, radial_core_series,
+                        run_parameters)
 from ..analysis.merging import has_snapshots
 from .text import band_counts, pct, signed
 
@@ -144,8 +149,11 @@ def a_claims(ds) -> dict:
     life = (core_death(core.rotation, core.core_l_bands) if len(core)
             else dict(peak=None, peak_rev=None, formed=None, death_rev=None, final=None))
     hit = counts[(counts.n_l_paper == PATTERN[0]) & (counts.n_s_paper == PATTERN[1])]
+    planned = run_parameters(ds.attrs).get("revolutions")
     return dict(
         revolutions=float(ds.rotation.max()), engine_digest=ds.attrs.get("engine_digest"),
+        complete=bool(int(ds.attrs.get("complete", 1))),
+        revolutions_planned=None if planned is None else float(planned),
         n_grains=int(ds.attrs.get("n_grains", 0)),
         n_l_bands_paper=int(m["n_l_bands_paper"]), n_s_bands_paper=int(m["n_s_bands_paper"]),
         first_pattern_rev=float(hit.rotation.iloc[0]) if len(hit) else None,
@@ -163,34 +171,39 @@ def verdicts(a: dict) -> dict:
     events = a["merging"]
     s_interior = [s for e in events for s in e["s_vanished"] if s["interior"]]
     l_gone = [x for e in events for x in e["l_vanished"] if x["one_side_share"] is not None]
+    whole = a.get("complete", True)  # A4 and A5 read the plateau at the run's end
     return {
         "A1": (a["n_l_bands_paper"], a["n_s_bands_paper"]) == PATTERN,
         "A2": a["cap_layer_left"] == "S" and a["cap_layer_right"] == "S",
         "A3": None if a["core"]["formed"] is None else (not a["core"]["formed"] or a["core"]["death_rev"] is not None),
-        "A4": None if a["growth"]["arrest_rev"] is None else bool(a["growth"]["sharpness"] is not None
+        "A4": None if not whole or a["growth"]["arrest_rev"] is None else bool(a["growth"]["sharpness"] is not None
                                                                  and a["growth"]["sharpness"] < SHARP),
-        "A5": a["coincide"],
+        "A5": a["coincide"] if whole else None,
         "A6": (None if not (s_interior or l_gone) else
                any(s["feeds_both"] for s in s_interior) and all(x["one_side"] for x in l_gone)),
     }
 
 
-def _verdict(v) -> str:
-    return "**cannot be judged** from this file" if v is None else ("**agrees**" if v else "**disagrees**")
+def _verdict(v, so_far: bool = False) -> str:
+    if v is None:
+        return "**cannot be judged** from this file"
+    return ("**agrees**" if v else "**disagrees**") + (" so far" if so_far else "")
 
 
 def claims_table(a: dict) -> str:
     """The paper's claims about run A against ``a`` (``a_claims``), one row per claim."""
     v = verdicts(a)
     g, c = a["growth"], a["core"]
+    partial = not a.get("complete", True)
+    so_far = lambda row: _verdict(v[row], so_far=partial)  # noqa: E731
     rev = lambda x: "never" if x is None else f"{x:.0f} rev"  # noqa: E731
     rows = [
         ("A1", "the final state: 5 L-bands and 4 S-bands",
          f"{band_counts(a['n_l_bands_paper'], a['n_s_bands_paper'])} at {a['revolutions']:.0f} rev (paper's count); "
-         f"5 L + 4 S first at {rev(a['first_pattern_rev'])}", _verdict(v["A1"])),
+         f"5 L + 4 S first at {rev(a['first_pattern_rev'])}", so_far("A1")),
         ("A2", "the bands next to the end walls are S-bands",
          f"the layer at each cap: {a['cap_layer_left']}, {a['cap_layer_right']}; end bands {', '.join(a['wall_bands'])}",
-         _verdict(v["A2"])),
+         so_far("A2")),
         ("A3", "in the final state the bands are pure: the radial core has disappeared",
          ("no radial data in the file" if c["formed"] is None else
           f"core index in the L-band slices: peak {signed(c['peak'], '+.3f')} at {rev(c['peak_rev'])}, "
@@ -199,7 +212,7 @@ def claims_table(a: dict) -> str:
                                                          f"from {rev(c['death_rev'])}")
           + (f"; S volume share in the L-band slices at the end {pct(a['s_share_l_bands_final'], '.2g')}"
              if a["s_share_l_bands_final"] is not None else "")),
-         _verdict(v["A3"])),
+         so_far("A3")),
         ("A4", "Δseg grows steadily, then plateaus, with a sharp transition (Fig. 2)",
          f"Δseg from {g['start']:.2f} to a plateau of {g['plateau']:.2f}; half the rise at {rev(g['half_rise_rev'])}, "
          f"{pct(ARREST_SHARE, '.0f')} of it for good from {rev(g['arrest_rev'])}"
@@ -218,6 +231,13 @@ def claims_table(a: dict) -> str:
                    for e in a["merging"]) or "no merging between snapshots",
          _verdict(v["A6"])),
     ]
-    lines = ["| # | the paper says | bandsim (A) | verdict |", "| --- | --- | --- | --- |"]
+    lines = []
+    if partial:
+        planned = a.get("revolutions_planned")
+        lines += [f"A partial record (complete = 0): the run stopped at {a['revolutions']:.1f} rev"
+                  + ("" if planned is None else f" of {planned:.0f}")
+                  + ". A1-A3 give the state at that revolution, not the final state; A4 and A5 need the "
+                  "plateau at the run's end.", ""]
+    lines += ["| # | the paper says | bandsim (A) | verdict |", "| --- | --- | --- | --- |"]
     lines += [f"| {' | '.join(r)} |" for r in rows]
     return "\n".join(lines)
