@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from bandsim.paper import explicit_slice, reproduction
+from bandsim.paper import explicit_slice, reproduction, run_a
 from bandsim.paper.experiments import find_run
 from bandsim.paper.make import make
 from bandsim.paper.text import band_counts, pct, sci, signed, signed_span, span
@@ -101,6 +101,16 @@ def test_kept_claims_are_todays(claims_today):
     table = reproduction.claims_table(kept, merging)
     assert (out / "claims.md").read_text().strip().endswith(table)
     assert "| 5a |" in table and not list(out.glob("merging_*.json"))  # kept files have no snapshots
+
+
+def test_kept_a_claims_are_todays():
+    """claims_A.json is what today's code makes of run A's kept record (no snapshots: its merging
+    events are kept apart, in merging_A.json, as B's and C's shares are)."""
+    folder = KEPT / "reproduce_A"
+    with xr.open_dataset(folder / "A.nc") as ds:
+        a = run_a.a_claims(ds)
+    assert a.pop("merging") == []
+    _same(a, json.loads((folder / "claims_A.json").read_text()), "claims_A")
 
 
 def test_verdicts_follow_the_measures(claims_today):

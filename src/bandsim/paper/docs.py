@@ -36,7 +36,7 @@ from typing import Callable
 import pandas as pd
 
 from ..atomic import write_text
-from . import experiments, explicit_slice, reproduction, seeds
+from . import experiments, explicit_slice, reproduction, run_a, seeds
 from .text import band_counts, pct, sci, signed, span
 
 ROOT = Path.cwd()  # the repository (``bandsim docs --root``)
@@ -94,7 +94,14 @@ def reproduction_tables() -> dict:
             "runs": reproduction.runs_table(pd.read_csv(folder / "runs.csv")),
             "experiments": experiments.experiments_table(_json(DATA / "reproduce_explicit" / "experiments.json")),
             "slice": explicit_slice.slice_table(_json(DATA / "explicit_slice" / "slice.json")),
-            "seeds": seeds.seeds_table(result), "seeds_comparative": seeds.comparative_table(result)}
+            "seeds": seeds.seeds_table(result), "seeds_comparative": seeds.comparative_table(result),
+            "run_a": _run_a_table(DATA / "reproduce_A")}
+
+
+def _run_a_table(folder: Path) -> str:
+    """Run A's rows from its kept claims and merging events (``bandsim paper claims``)."""
+    events = _json(folder / "merging_A.json") if (folder / "merging_A.json").exists() else None
+    return run_a.claims_table({**_json(folder / "claims_A.json"), "merging": events})
 
 
 def _accuracy_table(df: pd.DataFrame) -> str:

@@ -8,7 +8,9 @@ maps and merging shares kept beside them: docs/data/reproduce*, explicit_slice).
 
 * ``claims``: runs B and C against the paper's claims (``reproduction``): claims.json, the merging
   shares merging_<run>.json (from files with snapshots), claims.md (the claims table); where a
-  run file of A is found too, A's claims (``run_a``): claims_A.json and their rows in claims.md;
+  run file of A is found too, A's claims (``run_a``): claims_A.json, its merging events
+  merging_A.json (from a file with snapshots; a kept file without them reads the kept one) and
+  their rows in claims.md;
 * ``experiments``: the oscillation experiments (``experiments``): experiments.json, experiments.md;
 * ``seeds``: the three seeds (``seeds``; the experiments' measures first): seeds.json, seeds.md;
 * ``slice``: the thin-slice test of the friction law (``explicit_slice``): slice.json, slice.md;
@@ -22,6 +24,7 @@ import json
 from pathlib import Path
 
 from ..atomic import write_text
+from ..analysis.merging import has_snapshots
 from . import KINDS, experiments, explicit_slice, reproduction, run_a, seeds
 
 
@@ -52,8 +55,15 @@ def make(kind: str, folders, out, figures=None, tables: bool = True) -> dict:
                  else "*(no merging shares: the table needs run files with snapshots)*")
         text = "# The paper's claims, runs B and C\n\n" + table
         if experiments.find_run("A", folders) is not None:
-            a = run_a.a_claims(experiments.open_run("A", folders))
+            ds = experiments.open_run("A", folders)
+            a = run_a.a_claims(ds)
+            events = a.pop("merging")  # from the snapshots; a kept file without them reads merging_A.json
+            if has_snapshots(ds):
+                write_text(out / "merging_A.json", json.dumps(events, indent=2, default=float) + "\n")
+            else:
+                events = _kept("merging_A.json", [out, *folders])
             write_text(out / "claims_A.json", json.dumps(a, indent=2, default=float) + "\n")
+            a = {**a, "merging": events}
             text += "\n\n# Run A\n\n" + run_a.claims_table(a)
             record = {**record, "A": a}
     elif kind == "experiments":

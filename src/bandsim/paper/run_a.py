@@ -168,7 +168,7 @@ def a_claims(ds) -> dict:
 
 def verdicts(a: dict) -> dict:
     """Row -> True (agrees), False (disagrees) or None (cannot be judged from this file)."""
-    events = a["merging"]
+    events = a["merging"] or []  # None: no snapshots, and no kept events
     s_interior = [s for e in events for s in e["s_vanished"] if s["interior"]]
     l_gone = [x for e in events for x in e["l_vanished"] if x["one_side_share"] is not None]
     whole = a.get("complete", True)  # A4 and A5 read the plateau at the run's end
@@ -228,7 +228,8 @@ def claims_table(a: dict) -> str:
                                + ("" if s["interior"] else " (at a wall)") for s in e["s_vanished"])
                    + "".join(f", L-band {x['band']} {pct(x['one_side_share'], '.0f')} to one side"
                              for x in e["l_vanished"] if x["one_side_share"] is not None)
-                   for e in a["merging"]) or "no merging between snapshots",
+                   for e in a["merging"] or []) or ("no particle snapshots in the file" if a["merging"] is None
+                                                    else "no merging between snapshots"),
          _verdict(v["A6"])),
     ]
     lines = []
