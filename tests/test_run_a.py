@@ -136,3 +136,9 @@ def test_a_partial_record_is_judged_so_far():
     table = run_a.claims_table(a)
     assert table.startswith("A partial record") and "**disagrees** so far" in table
     assert run_a.verdicts(run_a.a_claims(_a_like_run(core_until=66.0)))["A5"] is True
+
+
+def test_figures_of_a(tmp_path):
+    ds = _a_like_run(core_until=66.0)
+    run_a.figures_of(ds, run_a.a_claims(ds), tmp_path)
+    assert {p.name for p in tmp_path.iterdir()} == {"repro_spacetime_A.png", "repro_delta_seg_A.png"}

@@ -57,6 +57,8 @@ def make(kind: str, folders, out, figures=None, tables: bool = True) -> dict:
         if experiments.find_run("A", folders) is not None:
             ds = experiments.open_run("A", folders)
             a = run_a.a_claims(ds)
+            if figures is not None:
+                run_a.figures_of(ds, a, figures)
             events = a.pop("merging")  # from the snapshots; a kept file without them reads merging_A.json
             if has_snapshots(ds):
                 write_text(out / "merging_A.json", json.dumps(events, indent=2, default=float) + "\n")

@@ -184,6 +184,18 @@ def verdicts(a: dict) -> dict:
     }
 
 
+def figures_of(ds, a: dict, figures) -> None:
+    """Run A's space-time plot (paper Fig. 1a) and Δseg(t) (paper Fig. 2) in ``figures``."""
+    from pathlib import Path
+
+    from ..plots import plot_delta_seg, plot_spacetime
+
+    span = f"0-{a['revolutions']:.0f} rev" + (f" of {a['revolutions_planned']:.0f}" if not a["complete"] else "")
+    plot_spacetime(ds, Path(figures) / "repro_spacetime_A.png",
+                   title=f"Run A (160 cm, every μ = 0.5), {span}: c_s(z, t)")
+    plot_delta_seg(delta_seg_series(ds), Path(figures) / "repro_delta_seg_A.png", title=f"Run A: Δseg, {span}")
+
+
 def _verdict(v, so_far: bool = False) -> str:
     if v is None:
         return "**cannot be judged** from this file"
