@@ -3,6 +3,7 @@
 # rounds that add seeds where a call is undecided and cells where neighbours disagree.
 #   snakemake -n --configfile config/adaptive.yaml          # round 0's runs and their cost
 #   snakemake --cores 2 --configfile config/adaptive.yaml   # every round (into results/adaptive/)
+# Run here once (docs/study.md, "The real adaptive study"): 28 runs in 2 rounds, stopped by the budget.
 # Starting grid: 2 lengths x 4 contrasts x 2 seeds = 16 runs of 28 revolutions (the default
 # study's), 3.35 estimated core-hours; the budget, 6 core-hours (~3 h on 2 cores), covers them and the rounds.
 # The finest steps: 2.5 cm in length (three halvings of 20 cm) and ln 0.17 in contrast (two of ln 2).

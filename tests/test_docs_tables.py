@@ -74,3 +74,32 @@ def test_number_formats():
     assert text.signed(-0.015) == "−0.015"
     assert text.band_counts(2, 1) == "2 L + 1 S" and text.band_counts(1, 0) == "1 L"
     assert text.band_counts(0, 0) == "none"
+
+
+def test_adaptive_tables_give_each_round_and_each_cell_with_both_calls(tables, tmp_path):
+    """The kept adaptive study's tables: reused runs are not counted as simulated; a cell called at
+    one look but not by the planner's spending rule shows both calls."""
+    rounds = tmp_path / "rounds"
+    rounds.mkdir()
+    (tmp_path / "rounds.csv").write_text(
+        "round,run_id,drum_length,contrast,seed,reason,kind,estimated_core_hours\n"
+        "0,L20cm_c0.50_s1,0.2,0.5,1,starting grid,start,0.5\n"
+        "0,L20cm_c1.00_s1,0.2,1.0,1,starting grid,start,0.5\n"
+        "1,L20cm_c0.50_s2,0.2,0.5,2,undecided,seeds,0.5\n")
+    (tmp_path / "runs.csv").write_text("run_id,wall_time_s,threads\nL20cm_c0.50_s1,3600,1\n"
+                                       "L20cm_c1.00_s1,1800,1\nL20cm_c0.50_s2,7200,1\n")
+    (tmp_path / "reused.txt").write_text("L20cm_c0.50_s1: reused somewhere (every parameter equal)\n")
+    (rounds / "round_1.yaml").write_text("round: 1\ncalled: []\nruns: []\n")
+    (rounds / "round_2.yaml").write_text("round: 2\ncalled: []\nruns: []\nstop: {reason: budget, text: out of budget}\n")
+    header = ("drum_length,contrast,n_seeds,seeds,is_control,ratio,ci_low,ci_high,p_value,p_adjusted,called,"
+              "n_bands_mode,n_bands_min,n_bands_max\n")
+    (rounds / "summary_0.csv").write_text(header + "0.2,0.5,1,1,False,9,1,20,0.5,0.5,False,3,3,3\n")
+    (rounds / "summary_1.csv").write_text(header + "0.2,0.5,2,1 2,False,2.4,1.4,4.1,0.001,0.0034,True,3,3,5\n"
+                                          "0.2,1,1,1,True,,,,,,False,3,3,3\n")
+    made = tables.adaptive_rounds_table(tmp_path).splitlines()
+    assert made[2] == "| 0 | 2 | 2 start | 1.00 | 1 | 0.50 |"   # the reused run is not simulated here
+    assert made[3] == "| 1 | 1 | 1 seeds | 0.50 | 1 | 2.00 |"
+    assert made[-1] == "Stopped: out of budget."
+    cells = tables.adaptive_cells_table(tmp_path).splitlines()
+    assert cells[2] == "| 20 | 0.5 | 0 | 2 (1 2) | 2.40 (1.40–4.10) | 0.0034 | **yes** | no | 3–5 |"  # the last round's table
+    assert cells[3].startswith("| 20 | 1 | 0 | 1 (1) | control |")

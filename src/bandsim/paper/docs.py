@@ -178,6 +178,70 @@ def study_tables() -> dict:
     return {"default_summary": "\n".join(lines[1:]).strip()}
 
 
+def _round_files(folder: Path, pattern: str) -> list[Path]:
+    """rounds/<pattern>_<k>.* of a kept adaptive study, in round order."""
+    return sorted((folder / "rounds").glob(f"{pattern}_*"), key=lambda p: int(p.stem.rsplit("_", 1)[1]))
+
+
+def _reused(folder: Path) -> set[str]:
+    """The run ids of a kept adaptive study seeded from kept runs (reused.txt, scripts/reuse_kept_runs.py)."""
+    path = folder / "reused.txt"
+    return {line.split(":")[0] for line in path.read_text().splitlines() if ": reused" in line} if path.exists() else set()
+
+
+def adaptive_rounds_table(folder: Path) -> str:
+    """One row per round of a kept adaptive study: runs added by kind, estimated and measured cost."""
+    import yaml
+
+    rounds, runs = pd.read_csv(folder / "rounds.csv"), pd.read_csv(folder / "runs.csv").set_index("run_id")
+    reused = _reused(folder)
+    lines = ["| round | runs added | of which | estimated core-hours | simulated here | measured core-hours "
+             "(wall time × threads) |", "| --- | --- | --- | --- | --- | --- |"]
+    for k, group in rounds.groupby("round"):
+        kinds = ", ".join(f"{n} {kind}" for kind, n in group["kind"].value_counts().sort_index().items())
+        new = [r for r in group["run_id"] if r not in reused]
+        hours = float((runs.loc[new, "wall_time_s"] * runs.loc[new, "threads"]).sum()) / 3600
+        lines.append(f"| {k} | {len(group)} | {kinds} | {group['estimated_core_hours'].sum():.2f} | "
+                     f"{len(new)} | {hours:.2f} |")
+    stop = yaml.safe_load(_round_files(folder, "round")[-1].read_text()).get("stop")
+    lines.append(f"\nStopped: {stop['text'] if isinstance(stop, dict) else stop}." if stop else "\nNot stopped yet: the last round's plan names more runs.")
+    return "\n".join(lines)
+
+
+def adaptive_cells_table(folder: Path) -> str:
+    """The cell table after a kept adaptive study's last round, with the round that added each cell and
+    two calls: at p_adjusted < call level (one look, the summary's) and the planner's (the spending rule
+    over looks: the cells the last round's plan lists as called)."""
+    import yaml
+
+    cells = pd.read_csv(_round_files(folder, "summary")[-1])
+    added = pd.read_csv(folder / "rounds.csv").groupby(["drum_length", "contrast"])["round"].min()
+    plan = yaml.safe_load(_round_files(folder, "round")[-1].read_text())
+    called_by_rule = {(round(float(l), 6), round(float(c), 6)) for l, c in plan.get("called") or []}
+    lines = ["| length (cm) | μ_SS/μ_LL | added in round | seeds | oscillation ratio (95 %) | p_adjusted | "
+             "called at 0.01 (one look) | called by the planner (spending rule) | bands (L + S) over seeds |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for c in cells.itertuples():
+        if c.is_control:
+            ratio, p_adj, plain, rule = "control", "–", "–", "–"
+        else:
+            ratio = f"{c.ratio:.2f} ({c.ci_low:.2f}–{c.ci_high:.2f})"
+            p_adj, plain = f"{c.p_adjusted:.2g}", "**yes**" if c.called else "no"
+            rule = "**yes**" if (round(c.drum_length, 6), round(c.contrast, 6)) in called_by_rule else "no"
+        bands = f"{c.n_bands_min}" if c.n_bands_min == c.n_bands_max else f"{c.n_bands_min}–{c.n_bands_max}"
+        lines.append(f"| {100 * c.drum_length:g} | {c.contrast:g} | {added.get((c.drum_length, c.contrast), '?')} | "
+                     f"{c.n_seeds} ({c.seeds}) | {ratio} | {p_adj} | {plain} | {rule} | {bands} |")
+    return "\n".join(lines)
+
+
+def study_adaptive_tables() -> dict:
+    folder = DATA / "adaptive"
+    if not (folder / "rounds.csv").exists():
+        text = "*(not kept yet: run the adaptive study, then `bandsim keep adaptive`)*"
+        return {"adaptive_rounds": text, "adaptive_cells": text}
+    return {"adaptive_rounds": adaptive_rounds_table(folder), "adaptive_cells": adaptive_cells_table(folder)}
+
+
 TABLES: dict[str, Callable[[], dict]] = {
     "docs/analysis.md": analysis_tables,
     "docs/validation.md": validation_tables,
@@ -186,7 +250,7 @@ TABLES: dict[str, Callable[[], dict]] = {
     "docs/reproduction.md": reproduction_tables,
     "docs/endwalls.md": endwalls_tables,
     "docs/model.md": model_tables,
-    "docs/study.md": study_tables,
+    "docs/study.md": lambda: {**study_tables(), **study_adaptive_tables()},
 }
 
 

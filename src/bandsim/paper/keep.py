@@ -3,7 +3,8 @@
     bandsim keep NAME [--study STUDY | --results FOLDER] [--runs RUN ...] [--no-summary]
 
 Copies the study results/STUDY/ (default: results/NAME/) into docs/data/NAME/: its summary
-(summary/*.csv, summary.md and the phase diagrams, summary/*.png), and for each run its
+(summary/*.csv, summary.md and the phase diagrams, summary/*.png), an adaptive study's rounds
+(rounds/round_<k>.yaml and rounds/summary_<k>.csv, into NAME/rounds/), and for each run its
 metrics.json and its run file without the particle snapshots (the `snapshot` dimension), the
 rest compressed (zlib): c_s and c_l counts, the per-slice radial means, the cap profiles and the
 time series. Every figure and table of the study can be redrawn from these with bandsim.analysis and
@@ -67,5 +68,12 @@ def main(argv=None) -> int:
             tmp = out / f".{path.name}.tmp"
             shutil.copyfile(path, tmp)
             tmp.replace(out / path.name)
+    # an adaptive study's rounds: each round's plan and the cell table after it
+    rounds = results / "rounds"
+    for path in sorted([*rounds.glob("round_*.yaml"), *rounds.glob("summary_*.csv")]):
+        (out / "rounds").mkdir(exist_ok=True)
+        tmp = out / "rounds" / f".{path.name}.tmp"
+        shutil.copyfile(path, tmp)
+        tmp.replace(out / "rounds" / path.name)
     print(f"{len(runs)} runs kept in {out} ({total / 1e6:.1f} MB of run files)")
     return 0
