@@ -253,3 +253,16 @@ def test_synthetic_study_finds_the_boundaries_with_half_the_runs(tmp_path):
     assert a["runs"] <= 0.5 * a["fixed_grid_runs"], a
     rounds = ad.rounds_table(res["plans"])
     assert len(rounds) == a["runs"] and set(rounds["round"]) == set(range(a["rounds"]))
+
+
+def test_rounds_section_lists_the_planners_calls_and_the_stop():
+    plans = [{"round": 0, "runs": [{"kind": "start"}] * 2, "called": []},
+             {"round": 1, "runs": [{"kind": "seeds"}], "called": [[0.4, 0.5], [0.2, 0.25]]},
+             {"round": 2, "runs": [], "called": [[0.4, 0.5], [0.2, 0.25], [0.4, 0.707]],
+              "stop": {"reason": "budget", "text": "stopped before round 2: out of budget"}}]
+    text = ad.rounds_markdown(plans)
+    assert "| 0 | 2 | 2 start |" in text and "| 1 | 1 | 1 seeds |" in text and "\n| 2 |" not in text
+    assert "Called by the planner (the spending rule over looks; the table's `called` tests each cell once): " \
+           "L40cm_c0.50, L20cm_c0.25, L40cm_c0.707." in text
+    assert text.rstrip().endswith("Stop: stopped before round 2: out of budget.")
+    assert "once): none." in ad.rounds_markdown([{"round": 0, "runs": [], "called": []}])

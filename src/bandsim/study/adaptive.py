@@ -534,6 +534,11 @@ def rounds_markdown(plans: list[dict]) -> str:
         if plan["runs"]:
             lines.append(f"| {plan['round']} | {len(plan['runs'])} | "
                          + ", ".join(f"{n} {kind}" for kind, n in kinds.items()) + " |")
+    # the planner's calls (a cell's j-th look at call_level / 2^j) can differ from the table's
+    # `called` above, which tests each cell once at call_level
+    called = [_label(length, contrast) for length, contrast in (plans[-1].get("called") or [])] if plans else []
+    lines += ["", "Called by the planner (the spending rule over looks; the table's `called` tests each cell "
+              "once): " + (", ".join(called) or "none") + "."]
     lines += ["", f"Stop: {stop_text(plans)}.", ""]
     return "\n".join(lines)
 
