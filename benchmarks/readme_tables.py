@@ -4,7 +4,8 @@
 
 OUT_DIR holds peer_benchmark.json, throughput.json ({"throughput": rows, "profiles": profiles}) and,
 when the earlier engine was timed too, throughput_before.json in the same form; throughput_tc10.json
-(the same at dt = t_c/10, with repeats) and lammps_best.json (benchmarks/lammps/lammps_best.py) where
+(the same at dt = t_c/10, with repeats), engines_old_new.json (benchmarks/engines_old_new.py), in_situ_tc10.json (the same again, whose profiles hold the
+step timed in place, bandsim.bench.in_situ_steps) and lammps_best.json (benchmarks/lammps/lammps_best.py) where
 they were measured. A folder of the
 older layout, with the earlier engine's profiles alone as profile_before_<grains>.json, gives the
 profile's "before" columns from those and no before/after table. bandsim docs (make docs) writes these
@@ -179,6 +180,64 @@ def stages_table(best: dict) -> str:
     return "\n".join(lines)
 
 
+def in_situ_table(profiles: list[dict]) -> str:
+    """The whole step split where it runs (bandsim.bench.in_situ_steps) beside the same parts timed
+    alone, per size and thread count, ns per grain-step: median repeat, range in brackets."""
+    cols = sorted(profiles, key=lambda p: (p["threads"], p["n_grains"]))
+    head = "| ns per grain-step | " + " | ".join(
+        f"{p['n_grains']:,}, {p['threads']} thread{'s' if p['threads'] > 1 else ''}" for p in cols) + " |"
+    lines = [head, "| --- |" + " --- |" * len(cols)]
+
+    def situ(key, fmt=".1f"):
+        return [_with_spread(p["in_situ"][key], p.get("in_situ_range", {}).get(key), fmt) for p in cols]
+
+    def part(p, names):
+        return sum(r["ns_per_grain_step"] for r in p["parts"] + p.get("probes", []) if r["part"] in names)
+
+    step_parts = {"pair pass: filter (branch-free distance test)", "pair pass: gather",
+                  "pair pass: contact law (vectorised)", "pair pass: scatter", "walls (cylinder, caps)", "kick-drift"}
+    rebuild_parts = {"rebuild: cell sort", "rebuild: list search", "rebuild: memory carried over, blocks, wall flags"}
+    fused = {"fused step alone (contacts, walls and kick in one pass)"}
+    per_rebuild = [1.0 / p["rebuild_interval_steps"] for p in cols]
+    rows = [
+        ("**the step, timed in one call of all the steps**",
+         [_with_spread(p["measured_ns_per_grain_step"], p.get("repeats_measured_ns_per_grain_step"), ".1f") for p in cols]),
+        ("**the step, each step timed alone where it runs** (call overhead subtracted)", situ("step_ns_per_grain_step")),
+        ("in situ: a step without a rebuild (contacts, walls, kick-drift)", situ("plain_step_ns_per_grain")),
+        ("in situ: a step without a rebuild, 5th / 50th / 95th percentile",
+         [" / ".join(f"{v:.0f}" for v in p["in_situ"]["plain_step_percentiles_ns_per_grain"]) for p in cols]),
+        ("in situ: the rebuild's extra (sort, search, the rest), per grain-step", situ("rebuild_extra_ns_per_grain_step")),
+        ("in situ: the rebuild's extra per rebuild, ns per grain",
+         [f"{p['in_situ']['rebuild_step_ns_per_grain'] - p['in_situ']['plain_step_ns_per_grain']:.0f}" for p in cols]),
+        ("alone: the fused step (best of five rounds on a bed at rest)", [f"{part(p, fused):.1f}" for p in cols]),
+        ("alone: pair pass + walls + kick-drift, each part by itself", [f"{part(p, step_parts):.1f}" for p in cols]),
+        ("alone: the rebuild's three parts, per grain-step", [f"{part(p, rebuild_parts):.1f}" for p in cols]),
+        ("alone: the rebuild's three parts per rebuild, ns per grain",
+         [f"{part(p, rebuild_parts) / f:.0f}" for p, f in zip(cols, per_rebuild, strict=True)]),
+        ("call overhead of timing one step at a time, ns per grain", situ("call_overhead_ns_per_grain", ".2f")),
+        ("rebuild every (steps, in situ)", [f"{p['in_situ']['steps'] / max(1, p['in_situ']['rebuilds']):.1f}" for p in cols]),
+    ]
+    for name, cells in rows:
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def old_new_table(report: dict) -> str:
+    """benchmarks/engines_old_new.py: each way of running, the earlier engine against today's."""
+    ps = report["particle_steps_per_s"]
+    modes = [("1 thread, alone", "old_1t", "new_1t"), ("2 threads, alone", "old_2t", "new_2t"),
+             ("two single-thread runs at once (sum of the two)", "old_2x1_sum", "new_2x1_sum"),
+             ("one run of each at once (each's rate)", "old_beside_new", "new_beside_old")]
+    lines = [f"| way of running ({report['grains']:,} grains, t_c/{report['dt_fraction']:g}) | "
+             f"kernels of {report['old_commit']} (particle-steps/s) | today's, {report['new_commit']} | today's / earlier |",
+             "| --- | --- | --- | --- |"]
+    for name, old, new in modes:
+        o, n = ps[old], ps[new]
+        lines.append(f"| {name} | {_with_spread(o['median'], o['repeats'], '.3g')} | "
+                     f"{_with_spread(n['median'], n['repeats'], '.3g')} | {n['median'] / o['median']:.2f} |")
+    return "\n".join(lines)
+
+
 def _split(tp):
     return (tp["throughput"], tp["profiles"]) if isinstance(tp, dict) else (tp, [])
 
@@ -194,7 +253,8 @@ def load(folder: Path) -> dict:
         old_profiles = [json.loads(f.read_text()) for f in sorted(folder.glob("profile_before_*.json"))]
     tc10 = _load(folder / "throughput_tc10.json")
     rows10, profiles10 = _split(tc10) if tc10 else ([], [])
-    return dict(peer=_load(folder / "peer_benchmark.json"), rows=rows, profiles=profiles,
+    situ = _load(folder / "in_situ_tc10.json")
+    return dict(old_new=_load(folder / "engines_old_new.json"), in_situ=_split(situ)[1] if situ else [], peer=_load(folder / "peer_benchmark.json"), rows=rows, profiles=profiles,
                 old_rows=old_rows, old_profiles=old_profiles, rows_tc10=rows10, profiles_tc10=profiles10,
                 lammps_best=_load(folder / "lammps_best.json"))
 
@@ -220,6 +280,9 @@ def doc_tables(folder: Path) -> dict:
                                   if any(p["threads"] == threads for p in d["profiles_tc10"])
                                   else _missing(f"a {threads}-thread profile in throughput_tc10.json"))
     tables["throughput_tc10"] = throughput_table(d["rows_tc10"]) if d["rows_tc10"] else _missing("throughput_tc10.json")
+    tables["old_new"] = old_new_table(d["old_new"]) if d["old_new"] else _missing("engines_old_new.json")
+    tables["in_situ_tc10"] = (in_situ_table(d["in_situ"]) if any("in_situ" in p for p in d["in_situ"])
+                              else _missing("in_situ_tc10.json"))
     best = d["lammps_best"]
     tables["lammps_best"] = lammps_best_table(best) if best else _missing("lammps_best.json")
     tables["lammps_stages"] = stages_table(best) if best else _missing("lammps_best.json")

@@ -41,6 +41,9 @@ def _median_repeat(results: list[dict], key: str) -> dict:
         mid["parts"] = _with_range(mid["parts"], results, "parts")
         mid["probes"] = _with_range(mid.get("probes", []), results, "probes")
         mid["repeats_parts_ns_per_grain_step"] = [r["parts_ns_per_grain_step"] for r in results]
+    if "in_situ" in mid:
+        mid["in_situ_range"] = {k: [min(r["in_situ"][k] for r in results), max(r["in_situ"][k] for r in results)]
+                                for k, v in mid["in_situ"].items() if isinstance(v, float)}
     return mid
 
 

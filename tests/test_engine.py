@@ -100,3 +100,25 @@ def test_pair_forces_conserve_momentum():
     p1 = (s.mass[:, None] * s.vel).sum(axis=0)
     assert not s.near_wall.any()
     assert np.abs(p1 - p0).max() <= 1e-12 * (s.mass * np.linalg.norm(s.vel, axis=1)).sum()
+
+
+def test_in_situ_profile_times_the_same_steps_as_one_call(dense_bed):
+    """bench.in_situ_steps runs the real steps one call each: the same bits as one call of them all
+    (so the profile times the run a study makes), every step and rebuild counted, and its split
+    (a step without a rebuild plus the rebuild's extra) adds up to the whole step."""
+    from bandsim.bench import in_situ_steps
+
+    cfg, s = dense_bed
+    one_call, stepped = _copy(cfg, s), _copy(cfg, s)
+    r1 = one_call.rebuilds
+    one_call.run(300)
+    r0, n0 = stepped.rebuilds, stepped.steps
+    q = in_situ_steps(stepped, 300)
+    np.testing.assert_array_equal(one_call.xr, stepped.xr)
+    np.testing.assert_array_equal(one_call.kin, stepped.kin)
+    np.testing.assert_array_equal(one_call.ft_pair, stepped.ft_pair)
+    assert stepped.steps - n0 == q["steps"] == 300
+    assert q["rebuilds"] == stepped.rebuilds - r0 == one_call.rebuilds - r1 >= 2
+    assert q["plain_step_ns_per_grain"] > 0 and q["call_overhead_ns_per_grain"] > 0
+    whole = q["plain_step_ns_per_grain"] + q["rebuild_extra_ns_per_grain_step"]
+    assert whole == pytest.approx(q["step_ns_per_grain_step"], rel=1e-9)

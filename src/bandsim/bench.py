@@ -150,6 +150,7 @@ def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None,
     measured = (time.perf_counter() - t0) / steps
     rebuilds = s.rebuilds - rebuilds
     per_rebuild = rebuilds / steps
+    in_situ = in_situ_steps(s, steps)
     calls = max(20, int(2e6 // n))
     stats = list_statistics(s)
     rows, grains, lst, blocks, still = s.rows(), s.grains(), s.neighbour_list(), s.blocks(), s.drum(dt=0.0)
@@ -216,6 +217,56 @@ def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None,
         memory_bytes_per_grain=memory_per_grain(s),
         parts=parts,
         probes=probes,
+        in_situ=in_situ,
+    )
+
+
+def _call_overhead(system) -> float:
+    """Wall time (s) of what System.run(1) costs beyond the step itself: the thread setting and
+    one dispatch of the compiled loop with its arguments, here with no step to do."""
+    from .kernels import step as st
+    from .system import set_threads
+
+    s = system
+
+    def call():
+        set_threads(s.threads)
+        st.advance(0, s.rows(), s.spare_rows(), s.grains(), s.neighbour_list(), s.spare_list(), s.grid(),
+                   s.blocks(), s.drum(), s.need_rebuild, s.status, s.sizes)
+
+    return _best(call, 200)
+
+
+def in_situ_steps(system, steps: int) -> dict:
+    """The real steps of a rotating bed timed one by one (``system.run(1)`` each), so that the
+    whole measured step is split where it runs, with the caches as the run leaves them, rather
+    than part by part on a bed at rest: the steps that start with a list rebuild against those that
+    do not, and the per-call overhead that timing one step at a time adds (``_call_overhead``,
+    subtracted). ns per grain; ``rebuild_extra`` is per grain-step (amortised over the steps)."""
+    times = np.empty(steps)
+    rebuilt = np.zeros(steps, dtype=bool)
+    for k in range(steps):
+        r0 = system.rebuilds
+        t0 = time.perf_counter()
+        system.run(1)
+        times[k] = time.perf_counter() - t0
+        rebuilt[k] = system.rebuilds > r0
+    overhead = _call_overhead(system)
+    per = 1e9 / system.n
+    plain = times[~rebuilt] - overhead
+    with_rebuild = times[rebuilt] - overhead
+    share = float(rebuilt.mean())
+    plain_mean = float(plain.mean()) if plain.size else math.nan
+    rebuild_mean = float(with_rebuild.mean()) if with_rebuild.size else math.nan
+    return dict(
+        steps=steps, rebuilds=int(rebuilt.sum()),
+        step_ns_per_grain_step=per * float(times.mean() - overhead),
+        call_overhead_ns_per_grain=per * overhead,
+        plain_step_ns_per_grain=per * plain_mean,
+        plain_step_percentiles_ns_per_grain=[per * float(q) for q in np.percentile(plain, [5, 50, 95])]
+        if plain.size else [],
+        rebuild_step_ns_per_grain=per * rebuild_mean,
+        rebuild_extra_ns_per_grain_step=per * (rebuild_mean - plain_mean) * share if with_rebuild.size else 0.0,
     )
 
 
@@ -232,6 +283,12 @@ def format_profile(p: dict) -> str:
     lines.append(f"{'sum of the parts':60s} {'':9s} {p['parts_ns_per_grain_step']:14.1f}")
     for r in p.get("probes", []):
         lines.append(f"{r['part']:60s} {r['ms_per_call']:9.3f} {r['ns_per_grain_step']:14.1f}")
+    if "in_situ" in p:
+        q = p["in_situ"]
+        lines.append(f"in situ (each of {q['steps']} steps timed where it runs, {q['call_overhead_ns_per_grain']:.1f} ns "
+                     f"per grain of call overhead subtracted): {q['step_ns_per_grain_step']:.1f} ns per grain-step = "
+                     f"a step without a rebuild {q['plain_step_ns_per_grain']:.1f} + a rebuild's extra "
+                     f"{q['rebuild_extra_ns_per_grain_step']:.1f} ({q['rebuilds']} rebuilds)")
     if "list" in p:
         q = p["list"]
         lines.append(f"list: {q['slots_per_grain']:.2f} slots and {q['touching_per_grain']:.2f} touching "

@@ -6,6 +6,8 @@ defined once, in bandsim.params; here they are only used.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .params import SPECIES_LARGE, SPECIES_SMALL
@@ -94,5 +96,13 @@ def surface_angle(pos: np.ndarray, radius: np.ndarray, bin_width: float) -> floa
     good = np.isfinite(best)
     if good.sum() < 3:
         return float("nan")
-    slope = np.polyfit(centres[good], best[good], 1)[0]
-    return float(np.degrees(np.arctan(slope)))
+    return math.degrees(math.atan(_slope(centres[good], best[good])))
+
+
+def _slope(x: np.ndarray, y: np.ndarray) -> float:
+    """Least-squares slope of y on x from correctly rounded sums (math.fsum), so that the result
+    does not depend on how the arrays lie in memory: np.polyfit's LAPACK call gave a different last
+    bit in about one sample in 300 between two processes on the same grains."""
+    dx = x - math.fsum(x) / x.size
+    dy = y - math.fsum(y) / y.size
+    return math.fsum(dx * dy) / math.fsum(dx * dx)

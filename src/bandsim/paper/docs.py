@@ -384,15 +384,39 @@ def _study_values() -> dict:
                                   "in `docs/data/study/` (`bandsim keep study --study default`)."}
     df = pd.read_csv(runs)
     t = json.loads(timing.read_text())
-    minutes = t["wall_time_s"] / 60
-    wall = f"{int(minutes // 60)} h {round(minutes % 60):02d} min" if minutes >= 60 else f"{minutes:.0f} min"
+    wall = _hours_minutes(t["wall_time_s"])
     steps = float((df["n_small"] + df["n_large"]).mul(df["steps"]).sum())
     rate = span(df["particle_steps_per_s"] / 1e6, ".1f") + " × 10⁶"
     return {"study.wall_time": wall,
             "study.measured": f"`make study` ran it end to end here, on a 2-core x86 virtual machine, in {wall}: "
                               f"{len(df)} simulations ({sci(steps)} particle-steps, two single-thread runs at a "
                               f"time at {rate} particle-steps/s each), their analyses, the summary and the "
-                              f"report. {t['note']}"}
+                              f"report. {t['note']}", **_fresh_clone_values()}
+
+
+def _hours_minutes(seconds: float) -> str:
+    minutes = seconds / 60
+    return f"{int(minutes // 60)} h {round(minutes % 60):02d} min" if minutes >= 60 else f"{minutes:.0f} min"
+
+
+def _fresh_clone_values() -> dict:
+    """`make study` on a fresh clone with nothing else running (docs/data/study/fresh_clone.json),
+    and how its results compare with the kept ones."""
+    path = DATA / "study" / "fresh_clone.json"
+    if not path.exists():
+        return {"study.fresh_clone": "not measured on a fresh clone (docs/data/study/fresh_clone.json is missing)"}
+    f = json.loads(path.read_text())
+    same = f["same_as_kept"]
+    lo, hi = f["particle_steps_per_s_each"]
+    return {"study.fresh_clone": (
+        f"{_hours_minutes(f['wall_time_s'])} on a fresh clone of {f['commit']} with nothing else running "
+        f"({f['simulations']} simulations, two single-thread runs at a time at {lo / 1e6:.1f}–{hi / 1e6:.1f} × 10⁶ "
+        f"particle-steps/s each, {f['simulated_core_hours']:.2f} core-hours of simulation; the time includes the "
+        f"install and the kernels' compilation)"),
+        "study.fresh_clone_same": (
+        f"Its {same['summary']}; {same['run_files_identical_in_all_15_variables']} of its {f['simulations']} run files "
+        f"equal the kept ones in all 15 variables, bit for bit, and the other {len(same['run_files_differing'])} "
+        f"differ only in the last bit of one or two samples of surface_angle")}
 
 
 def values() -> dict:
