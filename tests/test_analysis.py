@@ -2,6 +2,7 @@
 
 import ast
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -838,6 +839,17 @@ def test_rates_harness_smoke(tmp_path):
     assert doc.read_text() == "a\n<!-- table: t1 -->\n| new |\n<!-- /table -->\nb\n<!-- table: t2 -->\nkeep\n<!-- /table -->\n"
 
 
+def _same_record(a, b, rel=1e-12) -> bool:
+    """Equal JSON records: the same keys and values, floats within ``rel`` (NaN equal to NaN)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same_record(a[k], b[k], rel) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_same_record(x, y, rel) for x, y in zip(a, b, strict=True))
+    if isinstance(a, float) and isinstance(b, float):
+        return (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, rel=rel, abs=0.0)
+    return type(a) is type(b) and a == b
+
+
 def test_analyze_dataset_composed_of_its_measures_gives_the_earlier_record():
     """analyze_dataset is the composition of one record per measure (provenance, final state,
     windowed tests): on a kept run file it gives every key and value the single function gave
@@ -848,8 +860,10 @@ def test_analyze_dataset_composed_of_its_measures_gives_the_earlier_record():
 
     root = Path(__file__).resolve().parents[1]
     earlier = json.loads((root / "tests" / "data" / "analyze_L20cm_c0.50_s1.json").read_text())
-    now = analyze_file(root / "docs" / "data" / "study_2x2" / "L20cm_c0.50_s1.nc")
-    assert json.loads(json.dumps(now)) == earlier
+    now = json.loads(json.dumps(analyze_file(root / "docs" / "data" / "study_2x2" / "L20cm_c0.50_s1.nc")))
+    # every key and every non-float value exactly; floats to 1e-12, because numpy picks its exp and
+    # log by CPU (AVX-512 or not), which moves delta_seg_mixed's last bit between machines
+    assert _same_record(now, earlier)
     assert [m.__name__ for m in MEASURES] == ["provenance", "final_state", "windowed_tests"]
     with pytest.raises(TypeError, match="colour"):
         AnalysisOptions(colour=1)

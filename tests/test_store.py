@@ -14,12 +14,10 @@ from bandsim.params import RunConfig
 from bandsim.store import SAMPLED, make_dataset, write_netcdf
 
 
-def test_surface_angle_of_a_tilted_bed_and_the_same_bits_wherever_it_lies():
+def test_surface_angle_of_a_tilted_bed():
     """A bed whose top layer lies on a plane tilted by 30 degrees gives 30 degrees to within the
-    bins' width (the top of a bin is its highest grain, up to a bin off its centre), the fit is
-    np.polyfit's to 1e-12, and the angle has the same bits when the arrays sit elsewhere in memory
-    (np.polyfit's LAPACK call did not: a different last bit in about one sample in 300 of a study's
-    runs)."""
+    bins' width (the top of a bin is its highest grain, up to a bin off its centre), and the fit,
+    made from correctly rounded sums (no BLAS kernel picked by the CPU), is np.polyfit's to 1e-12."""
     from bandsim.observe import _slope
 
     rng = np.random.default_rng(3)
@@ -29,17 +27,11 @@ def test_surface_angle_of_a_tilted_bed_and_the_same_bits_wherever_it_lies():
     radius = np.full(4000, 2.4e-3)
     slope = np.tan(np.radians(30.0))
     pos = np.column_stack([x, slope * x - depth - radius, np.zeros(4000)])
-    angle = surface_angle(pos, radius, 0.002)
-    assert angle == pytest.approx(30.0, abs=0.2)
-    xs, ys = rng.uniform(0, 1, 50), rng.uniform(0, 1, 50)
-    assert _slope(xs, ys) == pytest.approx(np.polyfit(xs, ys, 1)[0], rel=1e-12)
-    for offset in range(1, 4):  # the same values at another alignment
-        buf = np.empty(pos.size + offset)
-        moved = buf[offset:].reshape(pos.shape)
-        moved[:] = pos
-        rbuf = np.empty(radius.size + offset)
-        rbuf[offset:] = radius
-        assert surface_angle(moved, rbuf[offset:], 0.002) == angle
+    assert surface_angle(pos, radius, 0.002) == pytest.approx(30.0, abs=0.2)
+    assert surface_angle(pos * [-1, 1, 1], radius, 0.002) == pytest.approx(-30.0, abs=0.2)  # falling towards +x
+    for n in (3, 50, 400):
+        xs, ys = rng.uniform(0, 1, n), rng.uniform(0, 1, n)
+        assert _slope(xs, ys) == pytest.approx(np.polyfit(xs, ys, 1)[0], rel=1e-12)
 
 
 def test_slice_radial_means_about_each_slice_centroid():

@@ -100,9 +100,10 @@ def surface_angle(pos: np.ndarray, radius: np.ndarray, bin_width: float) -> floa
 
 
 def _slope(x: np.ndarray, y: np.ndarray) -> float:
-    """Least-squares slope of y on x from correctly rounded sums (math.fsum), so that the result
-    does not depend on how the arrays lie in memory: np.polyfit's LAPACK call gave a different last
-    bit in about one sample in 300 between two processes on the same grains."""
+    """Least-squares slope of y on x from correctly rounded sums (math.fsum) and IEEE arithmetic
+    alone, so that no BLAS kernel chosen for the CPU enters it: np.polyfit (LAPACK through
+    OpenBLAS) gave another last bit in about one sample in 300 on a CPU with AVX-512 than on one
+    without, from the same grains."""
     dx = x - math.fsum(x) / x.size
     dy = y - math.fsum(y) / y.size
     return math.fsum(dx * dy) / math.fsum(dx * dx)
