@@ -63,6 +63,17 @@ def children(runs: list[tuple[list[str], str | None, int]]) -> list[dict]:
     return out
 
 
+def cpu() -> str:
+    """The CPU as /proc/cpuinfo names it, with its family and model (the virtual machine is not
+    always on the same hardware, and the rates differ by it)."""
+    try:
+        info = dict(line.split(":", 1) for line in Path("/proc/cpuinfo").read_text().splitlines()[:30] if ":" in line)
+    except OSError:
+        return platform.processor()
+    info = {k.strip(): v.strip() for k, v in info.items()}
+    return f"{info.get('model name', '?')}, family {info.get('cpu family', '?')} model {info.get('model', '?')}"
+
+
 def summary(values: list[float]) -> dict:
     return dict(median=statistics.median(values), low=min(values), high=max(values), repeats=values)
 
@@ -129,7 +140,7 @@ def main(argv=None) -> int:
     }
     per_repeat = [n / o for n, o in zip(rates["new_beside_old"], rates["old_beside_new"], strict=True)]
     report = dict(old_commit=old_sha, new_commit=new_sha, grains=args.grains, dt_fraction=args.dt_fraction,
-                  steps=args.steps, warmup=args.warmup, flow_rev=args.flow_rev, machine=platform.platform(),
+                  steps=args.steps, warmup=args.warmup, flow_rev=args.flow_rev, machine=platform.platform(), cpu=cpu(),
                   cpus=os.cpu_count(), particle_steps_per_s=rows, new_over_old=ratios,
                   new_over_old_beside_per_repeat=per_repeat)
     print(f"particle-steps/s, median (range) of {args.repeats}; old = kernels of {old_sha}, new = {new_sha}:")
