@@ -224,15 +224,11 @@ def profile(cfg: RunConfig, steps: int = 2000, warmup: int = 200, system=None,
 def _call_overhead(system) -> float:
     """Wall time (s) of what System.run(1) costs beyond the step itself: the thread setting and
     one dispatch of the compiled loop with its arguments, here with no step to do."""
-    from .kernels import step as st
     from .system import set_threads
 
-    s = system
-
     def call():
-        set_threads(s.threads)
-        st.advance(0, s.rows(), s.spare_rows(), s.grains(), s.neighbour_list(), s.spare_list(), s.grid(),
-                   s.blocks(), s.drum(), s.need_rebuild, s.status, s.sizes)
+        set_threads(system.threads)
+        system._advance(0)
 
     return _best(call, 200)
 

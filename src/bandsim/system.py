@@ -332,9 +332,7 @@ class System:
         status = self.status
         left = int(n_steps)
         while left > 0:
-            ov = _step.advance(left, self.rows(), self.spare_rows(), self.grains(),
-                               self.neighbour_list(), self.spare_list(), self.grid(),
-                               self.blocks(), self.drum(), self.need_rebuild, status, self.sizes)
+            ov = self._advance(left)
             self.worst_overlap = max(self.worst_overlap, ov)
             self.rebuilds += int(status[_step.LIST_SWAPS])
             if status[_step.GRAIN_SWAPS] % 2:  # the kernels swapped the grain rows ...
@@ -356,6 +354,13 @@ class System:
                 self._alloc_lists(max(self.nbr.size, int(slots * 1.2) + 64))
                 continue
             self._raise(code, info)
+
+    def _advance(self, n_steps: int) -> float:
+        """One call of the compiled loop over up to n_steps (kernels/step.py advance); its status
+        is left in self.status for run() to read."""
+        return _step.advance(n_steps, self.rows(), self.spare_rows(), self.grains(), self.neighbour_list(),
+                             self.spare_list(), self.grid(), self.blocks(), self.drum(), self.need_rebuild,
+                             self.status, self.sizes)
 
     def _raise(self, code, index):
         gid = int(self.grain_id[index]) if index >= 0 else -1
